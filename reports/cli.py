@@ -1,0 +1,57 @@
+"""The ``slumplab`` command line: the one module that wires the layers together.
+
+Each subcommand lives in :mod:`reports.commands` as a module with a ``register(subparsers)``
+function that adds its parser and sets ``func`` (a callable taking the parsed namespace
+and returning an exit code).  Exit codes: 0 success, 1 a gated check failed, 2 a usage or
+input error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+#: Subcommand modules under :mod:`reports.commands`, in the order ``--help`` lists them.
+COMMANDS = ("simulate", "bench", "catalog", "ingest", "validate", "study")
+
+
+class UsageError(Exception):
+    """A problem with the user's input: printed without a traceback, exit code 2."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="slumplab",
+        description="Granular slumps on slopes: lab data, shallow-layer model, validation.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"reports.commands.{name}")
+        except ModuleNotFoundError as exc:  # a subcommand not built yet
+            if exc.name != f"reports.commands.{name}":
+                raise
+            continue
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except UsageError as exc:
+        print(f"slumplab {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
