@@ -34,7 +34,6 @@ from dataclasses import dataclass
 import pint
 
 from .records import Release
-from .units import Q_
 
 #: Relative difference above which two values of one quantity are reported.
 DEFAULT_RTOL = 0.01
@@ -222,4 +221,3 @@ def check_release(release: Release, material: dict | None = None,
 __all__ = ["ConsistencyWarning", "aspect_ratio_from_mass", "h0_from_mass", "model_h0",
            "check_release", "DEFAULT_RTOL"]
 
-_ = Q_

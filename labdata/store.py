@@ -41,9 +41,8 @@ from . import txn
 from .checks import DEFAULT_RTOL, ConsistencyWarning, aspect_ratio_from_mass, check_release
 from .nomenclature import COLUMNS, TEXT
 from .records import Release
-from .tables import (EXPERIMENT_ID, KINDS, MEASUREMENT_KINDS, Problem, TableError,
-                     parse_table, quantity_series, read_table)
-from .units import Q_
+from .tables import (EXPERIMENT_ID, KINDS, MEASUREMENT_KINDS, TableError, parse_table,
+                     quantity_series, read_table)
 
 #: Environment variable naming the default user store folder.
 ENV_VAR = "SLUMPLAB_STORE"
@@ -428,4 +427,3 @@ def open_store(path=None) -> Store:
 __all__ = ["Store", "Dataset", "StoreError", "open_store", "bundled_datasets", "ENV_VAR",
            "PRESENT", "NOT_MEASURED", "MANIFEST", "verify_manifest", "sha256_file"]
 
-_ = (Problem, Q_)

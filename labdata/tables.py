@@ -36,7 +36,7 @@ import pandas as pd
 import pint_pandas
 
 from .nomenclature import COLUMNS, TEXT, canonical_name
-from .units import format_unit, parse_unit, ureg
+from .units import format_unit, parse_unit
 
 #: Default size limit for one input file [bytes].
 DEFAULT_MAX_BYTES = 20 * 1024 * 1024
@@ -867,5 +867,3 @@ __all__ = [
     "read_limited", "parse_number", "polygon_self_intersections",
 ]
 
-# keep ureg imported for users that reach it through this module
-_ = ureg
