@@ -1,0 +1,106 @@
+"""``slumplab catalog`` and ``slumplab ingest`` through reports.cli.main."""
+
+import json
+
+from reports.cli import main
+
+from .conftest import make_experiment, snapshot
+
+
+def test_catalog_lists_bundled_experiments(capsys, tmp_path):
+    assert main(["catalog", "--store", str(tmp_path / "none")]) == 0
+    out = capsys.readouterr().out
+    lines = [ln for ln in out.splitlines() if ln.startswith("maeno2013-")]
+    assert len(lines) == 40
+    assert "not measured" in lines[0] and "mass_volume" in lines[0]
+    assert "40 experiments" in out
+    assert "perimeter published only as a figure (Fig. 4)" in out
+
+
+def test_catalog_json_and_check(capsys, store_with_one):
+    assert main(["catalog", "--store", str(store_with_one), "--json", "--check"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    exps = {e["experiment_id"]: e for e in data["experiments"]}
+    assert len(exps) == 41
+    e = exps["maeno2013-d100-M0.5-th00"]
+    assert e["mass"] == {"value": 0.5, "unit": "kg"}
+    assert e["h0"]["value"] is None                      # not published
+    assert abs(e["h0_model"]["value"] - 4.5473) < 1e-4
+    assert e["measurements"] == {"perimeter": "not measured", "profile": "not measured",
+                                 "front": "not measured"}
+    assert exps["synthetic-001"]["measurements"]["front"] == "present"
+    w = next(w for w in data["warnings"] if w["experiment_id"] == "maeno2013-d100-M0.5-th00")
+    assert w["reference"] == 0.86 and abs(w["value"] - 0.9095) < 1e-4
+    assert abs(w["relative_difference"] - 0.0575) < 1e-4
+
+
+def test_catalog_check_text(capsys):
+    assert main(["catalog", "--check"]) == 0
+    out = capsys.readouterr().out
+    assert ("maeno2013-d100-M0.5-th00: aspect_ratio: A implied by M/(rho pi r0^3) = 0.9095 vs "
+            "stated A = 0.86 (+5.75% relative difference)") in out
+
+
+def test_catalog_exit_1_on_tampered_store(capsys, store_with_one):
+    f = store_with_one / "experiments" / "synthetic-001" / "front.csv"
+    f.write_text(f.read_text().replace("14", "41"))   # still a valid table, but not the one stored
+    assert main(["catalog", "--store", str(store_with_one)]) == 0   # listing alone: no check
+    capsys.readouterr()
+    assert main(["catalog", "--store", str(store_with_one), "--check"]) == 1
+    out = capsys.readouterr().out
+    assert "synthetic-001: front.csv: SHA-256 differs from MANIFEST.sha256" in out
+
+
+def test_ingest_success_then_duplicate(capsys, tmp_path):
+    src = make_experiment(tmp_path / "exp1", "synthetic-cli")
+    store = tmp_path / "store"
+    assert main(["ingest", str(src), "--store", str(store)]) == 0
+    out = capsys.readouterr().out
+    assert "created experiment synthetic-cli" in out
+    before = snapshot(store)
+    assert main(["ingest", str(src), "--store", str(store)]) == 2
+    err = capsys.readouterr().err
+    assert "duplicate experiment id 'synthetic-cli'" in err and "--force" in err
+    assert snapshot(store) == before
+    assert main(["ingest", str(src), "--store", str(store), "--force"]) == 0
+    assert "previous version kept in" in capsys.readouterr().out
+
+
+def test_ingest_errors_list_every_problem(capsys, tmp_path):
+    src = make_experiment(tmp_path / "exp1", "synthetic-bad", tables={
+        "profile": ("profile.csv", "x,y,depth\ncm,kg,mm\n0,0,-1\n1,0,nan\n"),
+        "front": ("front.csv", "t,front_position\ns,cm\n1,1\n0,2\n")})
+    store = tmp_path / "store"
+    assert main(["ingest", str(src), "--store", str(store)]) == 2
+    err = capsys.readouterr().err
+    for needle in ["exp1/profile.csv, row 2, column 'y'", "exp1/profile.csv, row 3, column 'depth'",
+                   "exp1/profile.csv, row 4, column 'depth'", "exp1/front.csv, row 4, column 't'",
+                   "4 problems found; nothing was written"]:
+        assert needle in err, (needle, err)
+    assert not store.exists()
+
+
+def test_ingest_digitizer_from_the_command_line(capsys, tmp_path, store_with_one):
+    f = tmp_path / "perim.csv"
+    f.write_text("X,Y\n-10,0\n0,-8\n20,0\n0,8\n")
+    args = ["ingest", str(f), "--store", str(store_with_one), "--kind", "perimeter",
+            "--experiment", "maeno2013-d400-M1.0-th10", "--x-unit", "cm", "--y-unit", "cm"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "created experiment maeno2013-d400-M1.0-th10" in out   # its first user-store folder
+    assert "closed it" in out
+    assert main(["catalog", "--store", str(store_with_one)]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines()
+                if ln.startswith("maeno2013-d400-M1.0-th10"))
+    assert line.split("mass_volume")[1].split() == ["present", "not", "measured", "not", "measured"]
+    assert main(args[:-4] + ["--x-unit", "kg", "--y-unit", "cm", "--force"]) == 2
+    assert "column 'x'" in capsys.readouterr().err
+
+
+def test_ingest_without_store_is_a_usage_error(capsys, tmp_path, monkeypatch):
+    monkeypatch.delenv("SLUMPLAB_STORE", raising=False)
+    assert main(["ingest", str(tmp_path)]) == 2
+    assert "no user store" in capsys.readouterr().err
+    assert main(["ingest", str(tmp_path / "missing"), "--store", str(tmp_path / "s")]) == 2
+    assert "no such file or folder" in capsys.readouterr().err
+    assert main(["ingest", str(tmp_path), "--store", str(tmp_path / "s"), "--fixed", "y"]) == 2
