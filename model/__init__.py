@@ -1,0 +1,27 @@
+"""The shallow-layer granular solver (paper Section II): Scene (SI floats) -> SimulationResult.
+
+Depends on numpy and numba only; knows nothing of units, tables, files or configuration.
+"""
+
+__version__ = "0.1.0"
+
+from .scene import (  # noqa: E402
+    CFL_LIMIT,
+    Box,
+    Cone,
+    Coulomb,
+    Cylinder,
+    Frictionless,
+    MuI,
+    Outputs,
+    Scene,
+    cylinder_height,
+    paper_scene,
+)
+from .solver import STATUSES, SimulationResult, compile_kernels, simulate  # noqa: E402
+
+__all__ = [
+    "CFL_LIMIT", "Box", "Cone", "Coulomb", "Cylinder", "Frictionless", "MuI", "Outputs",
+    "Scene", "cylinder_height", "paper_scene", "STATUSES", "SimulationResult",
+    "compile_kernels", "simulate",
+]

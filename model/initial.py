@@ -1,0 +1,211 @@
+"""Initial depth and momentum fields for a scene's releases (numpy, not compiled).
+
+The cylinder is area-weighted exactly: each cell's depth is the column height times the
+fraction of the cell the disc covers, computed in closed form, so the released volume is
+pi r0^2 h0 to round-off.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .scene import Box, Cone, Cylinder, Scene
+
+
+def _cos2_primitive(phi: np.ndarray, r: float) -> np.ndarray:
+    """Primitive of r^2 cos^2(phi): r^2 (phi/2 + sin(2 phi)/4)."""
+    return r * r * (0.5 * phi + 0.25 * np.sin(2.0 * phi))
+
+
+def _segment(lo: np.ndarray, hi: np.ndarray, b: np.ndarray, r: float, double: bool) -> np.ndarray:
+    """Integral over phi in [lo, hi] (clipped to lo < hi) of the chord-length integrand."""
+    hi = np.maximum(hi, lo)
+    if double:  # integrand 2 r^2 cos^2 phi (whole chord above b)
+        return 2.0 * (_cos2_primitive(hi, r) - _cos2_primitive(lo, r))
+    # integrand (r cos phi - b) r cos phi
+    return (_cos2_primitive(hi, r) - _cos2_primitive(lo, r)) - b * r * (np.sin(hi) - np.sin(lo))
+
+
+def _quadrant_area(a: np.ndarray, b: np.ndarray, r: float) -> np.ndarray:
+    """Area of the disc x^2 + y^2 <= r^2 with x >= a and y >= b (closed form)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a, b = np.broadcast_arrays(a, b)
+    half = 0.5 * math.pi
+    phi_a = np.arcsin(np.clip(a / r, -1.0, 1.0))  # x = r sin(phi)
+    out = np.zeros(a.shape)
+    # b >= 0: chord above b exists where r cos(phi) > b, i.e. |phi| < acos(b/r)
+    pos = b >= 0
+    phib = np.arccos(np.clip(b / r, -1.0, 1.0))
+    lo = np.maximum(phi_a, -phib)
+    out = np.where(pos, _segment(lo, phib, b, r, False), out)
+    # b < 0: where r cos(phi) <= -b the whole chord counts; elsewhere (r cos phi - b) r cos phi
+    phic = np.arccos(np.clip(-b / r, -1.0, 1.0))
+    neg = (
+        _segment(np.maximum(phi_a, -half), -phic, b, r, True)
+        + _segment(np.maximum(phi_a, -phic), phic, b, r, False)
+        + _segment(np.maximum(phi_a, phic), np.full(a.shape, half), b, r, True)
+    )
+    out = np.where(pos, out, neg)
+    return np.maximum(out, 0.0)
+
+
+def disc_cell_fractions(xc: float, yc: float, radius: float, dx: float, nx: int, ny: int) -> np.ndarray:
+    """Fraction of each cell of an ``nx x ny`` grid covered by a disc.
+
+    Parameters
+    ----------
+    xc, yc : float
+        Disc centre [m], in domain coordinates.
+    radius : float
+        Disc radius [m].
+    dx : float
+        Cell size [m].
+    nx, ny : int
+        Grid size.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(nx, ny)``, values in [0, 1]; ``sum * dx**2 == pi radius**2`` to round-off
+        when the disc lies inside the grid.
+    """
+    frac = np.zeros((nx, ny))
+    i0 = max(int(math.floor((xc - radius) / dx)) - 1, 0)
+    i1 = min(int(math.ceil((xc + radius) / dx)) + 1, nx)
+    j0 = max(int(math.floor((yc - radius) / dx)) - 1, 0)
+    j1 = min(int(math.ceil((yc + radius) / dx)) + 1, ny)
+    if i0 >= i1 or j0 >= j1:
+        return frac
+    xe = np.arange(i0, i1 + 1) * dx - xc  # cell edges relative to the centre
+    ye = np.arange(j0, j1 + 1) * dx - yc
+    q = _quadrant_area(xe[:, None], ye[None, :], radius)
+    area = q[:-1, :-1] - q[1:, :-1] - q[:-1, 1:] + q[1:, 1:]
+    f = np.clip(area / (dx * dx), 0.0, 1.0)
+    # cells wholly outside (nearest point beyond r) or inside (farthest corner within r)
+    # are exactly 0 or 1: the differences of quadrant areas leave ~1e-13 residues there
+    near_x = np.maximum(np.maximum(xe[:-1], -xe[1:]), 0.0)
+    near_y = np.maximum(np.maximum(ye[:-1], -ye[1:]), 0.0)
+    far_x = np.maximum(np.abs(xe[:-1]), np.abs(xe[1:]))
+    far_y = np.maximum(np.abs(ye[:-1]), np.abs(ye[1:]))
+    r2 = radius * radius
+    f[near_x[:, None] ** 2 + near_y[None, :] ** 2 >= r2] = 0.0
+    f[far_x[:, None] ** 2 + far_y[None, :] ** 2 <= r2] = 1.0
+    # cells the circle only grazes: the fraction is below the round-off of the quadrant
+    # differences (which grows like eps (r/dx)^2), so it is noise; snap it
+    noise = 64.0 * np.finfo(float).eps * max((radius / dx) ** 2, 1.0)
+    f[f < noise] = 0.0
+    f[f > 1.0 - noise] = 1.0
+    frac[i0:i1, j0:j1] = f
+    return frac
+
+
+def _box_fractions(rel: Box, dx: float, nx: int, ny: int) -> np.ndarray:
+    xe = np.arange(nx + 1) * dx
+    ye = np.arange(ny + 1) * dx
+    fx = np.clip(np.minimum(xe[1:], rel.x1) - np.maximum(xe[:-1], rel.x0), 0.0, None) / dx
+    fy = np.clip(np.minimum(ye[1:], rel.y1) - np.maximum(ye[:-1], rel.y0), 0.0, None) / dx
+    return fx[:, None] * fy[None, :]
+
+
+def _cone_depth(rel: Cone, dx: float, nx: int, ny: int, sub: int = 4) -> np.ndarray:
+    """Cell averages of a cone from ``sub x sub`` sub-cell samples [m]."""
+    off = (np.arange(sub) + 0.5) / sub
+    xs = ((np.arange(nx)[:, None] + off[None, :]) * dx).ravel() - rel.x
+    ys = ((np.arange(ny)[:, None] + off[None, :]) * dx).ravel() - rel.y
+    r = np.hypot(xs[:, None], ys[None, :])
+    h = rel.height * np.clip(1.0 - r / rel.radius, 0.0, None)
+    return h.reshape(nx, sub, ny, sub).mean(axis=(1, 3))
+
+
+def initial_state(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Depth and momenta at t = 0 for the scene's releases.
+
+    Overlapping releases add their depths.  A film, if any, is added everywhere.
+
+    Returns
+    -------
+    h, hu, hv : numpy.ndarray
+        Depth [m] and momenta [m^2 s^-1], each of shape ``(nx, ny)``, C-contiguous.
+    """
+    nx, ny, dx = scene.nx, scene.ny, scene.dx
+    h = np.zeros((nx, ny))
+    hu = np.zeros((nx, ny))
+    hv = np.zeros((nx, ny))
+    for rel in scene.releases:
+        if isinstance(rel, Cylinder):
+            d = rel.height * disc_cell_fractions(rel.x, rel.y, rel.radius, dx, nx, ny)
+        elif isinstance(rel, Box):
+            d = rel.height * _box_fractions(rel, dx, nx, ny)
+        elif isinstance(rel, Cone):
+            d = _cone_depth(rel, dx, nx, ny)
+        else:  # pragma: no cover - Scene validates releases
+            raise TypeError(rel)
+        h += d
+        u = getattr(rel, "u", 0.0)
+        v = getattr(rel, "v", 0.0)
+        if u:
+            hu += d * u
+        if v:
+            hv += d * v
+    if scene.film_depth > 0:
+        h += scene.film_depth
+    _symmetrise(h, hu, hv, square=(nx == ny and scene.slope == 0.0))
+    return h, hu, hv
+
+
+def _symmetrise(h: np.ndarray, hu: np.ndarray, hv: np.ndarray, square: bool) -> None:
+    """Make a release that is symmetric to round-off exactly symmetric (in place).
+
+    Area fractions of mirrored cells come from different arithmetic and agree only to
+    ~1e-15, while the solver preserves symmetry exactly, so the initial state must have it.
+    The symmetries checked are y -> -y (about the domain's centre line) and, on a square
+    grid at theta = 0, x <-> y; a field that has them to 1e-9 of its maximum gets every
+    cell set to the value of one representative of its orbit (a copy, not an average, so
+    the result is exactly invariant).  Momenta must be zero for x <-> y.
+    """
+    nx, ny = h.shape
+    tol = 1e-9 * max(float(np.abs(h).max()), 1e-300)
+    mom_tol = 1e-9 * max(float(np.abs(hu).max()), float(np.abs(hv).max()), 1e-300)
+    mirror = (np.abs(h - h[:, ::-1]).max() <= tol and np.abs(hu - hu[:, ::-1]).max() <= mom_tol
+              and np.abs(hv + hv[:, ::-1]).max() <= mom_tol)
+    at_rest = not hu.any() and not hv.any()
+    transpose = square and at_rest and np.abs(h - h.T).max() <= tol
+    if not (mirror or transpose):
+        return
+    ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    generators = []
+    if mirror:
+        generators.append(lambda a, b: (a, ny - 1 - b))
+    if transpose:
+        generators.append(lambda a, b: (b, a))
+    # close the set of images under the generators (the group they generate)
+    images = {ii.tobytes() + jj.tobytes(): (ii, jj)}
+    frontier = list(images.values())
+    while frontier:
+        new = []
+        for a, b in frontier:
+            for gen in generators:
+                c, d = gen(a, b)
+                key = c.tobytes() + d.tobytes()
+                if key not in images:
+                    images[key] = (c, d)
+                    new.append((c, d))
+        frontier = new
+    rep = np.min([a * ny + b for a, b in images.values()], axis=0)
+    flat = rep.ravel()
+    h[...] = h.ravel()[flat].reshape(h.shape)
+    if mirror and not transpose:
+        sign = np.where(jj >= ny - ny // 2, -1.0, 1.0)  # hv is odd under y -> -y
+        hu[...] = hu.ravel()[flat].reshape(h.shape)
+        hv[...] = sign * hv.ravel()[flat].reshape(h.shape)
+        if ny % 2:
+            hv[:, ny // 2] = 0.0
+
+
+def release_volume(scene: Scene) -> float:
+    """The exact released volume of the scene's releases inside the domain [m^3]."""
+    h, _, _ = initial_state(scene)
+    return float(h.sum()) * scene.dx * scene.dx

@@ -1,0 +1,444 @@
+"""The compiled time stepper: one finite-volume step and the loop that repeats it.
+
+:func:`get_kernels` builds, once per combination of effects, a step kernel and a run loop
+specialised at compile time on:
+
+* the friction law (none, Coulomb, mu(I)): no friction arithmetic when frictionless, no
+  inertial number under Coulomb friction;
+* whether the plane is inclined: no slope source at theta = 0;
+* whether any shape factor differs from 1: no Gamma arithmetic otherwise;
+* the Riemann solver (HLLC or HLL).
+
+The flags are closure constants, so numba compiles each variant separately, prunes the
+branches it does not need, and caches it on disk (``cache=True``).
+
+Numerics (DESIGN §3): first-order Godunov with an unsplit, symmetric update
+``q - dt/dx ((F_{i+1/2} - F_{i-1/2}) + (G_{j+1/2} - G_{j-1/2}))``; the Coulomb stopping
+criterion of the paper's eqs 11-12 applied after the hyperbolic update; "held" faces
+between two cells at rest whose pressure and gravity difference friction can hold (no
+mass, only each side's own hydrostatic pressure), so an arrested deposit stays exactly
+at rest; transmissive domain boundaries whose outflow is accounted for.
+
+The grid is stored ``(nx, ny)`` with ``y`` contiguous.  The step is parallel over blocks
+of x-rows; each block carries its x-face fluxes from one row to the next, so every face
+flux is computed once (plus one row per block).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numba import njit, prange
+
+from .riemann import face_flux, physical_flux
+
+# Friction kinds (compile-time constants).
+FRICTIONLESS, COULOMB, MU_I = 0, 1, 2
+
+# Run-loop exit codes.
+RUN_ARRESTED = 0
+RUN_T_END = 1
+RUN_OUTFLOW = 2
+RUN_FAILED = 3
+RUN_MAX_STEPS = 4
+RUN_FRONT_FULL = 5
+
+# Columns of the per-block reduction array.
+_IMIN, _IMAX, _JMIN, _JMAX, _AMAX, _MOVING, _CHANGED, _BAD_I, _BAD_J, _OUT, _SMAX = range(11)
+_NRED = 11
+
+#: Index of the parameter vector (floats passed to the kernels).
+P_DX, P_GP, P_GSIN, P_TAN, P_MU, P_MU2, P_I0, P_D, P_HDRY, P_G1, P_G2, P_G3, P_CFL = range(13)
+N_PARAMS = 13
+
+#: The largest Courant number (on face signal speeds) the unsplit update allows.
+CFL_LIMIT = 0.5
+
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def face(hL, mnL, mtL, hR, mnR, mtR, gp, gam_n, gam_t, drive, mus, inv_dx, hdry, HOLD, GAM,
+         HLLC):
+    """Flux through an interior face: (F_h, F_n seen by L, F_n seen by R, F_t, speed).
+
+    A face between two cells below the dry threshold is closed (they keep their mass).
+    """
+    if hL < hdry and hR < hdry:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    if HOLD:
+        if mnL == 0.0 and mtL == 0.0 and mnR == 0.0 and mtR == 0.0:
+            if hL == 0.0 and hR == 0.0:
+                return 0.0, 0.0, 0.0, 0.0, 0.0
+            if abs((hL - hR) * inv_dx + drive) <= mus:
+                return 0.0, 0.5 * gp * hL * hL, 0.5 * gp * hR * hR, 0.0, 0.0
+    unL = 0.0
+    utL = 0.0
+    if hL > 0.0:
+        unL = mnL / hL
+        utL = mtL / hL
+    unR = 0.0
+    utR = 0.0
+    if hR > 0.0:
+        unR = mnR / hR
+        utR = mtR / hR
+    if GAM:
+        fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, gam_n, gam_t, HLLC)
+    else:
+        fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, 1.0, 1.0, HLLC)
+    return fh, fn, fn, ft, s
+
+@njit(cache=True, inline="always", error_model="numpy")
+def boundary(h, mn, mt, gp, gam_n, gam_t, GAM):
+    """Transmissive boundary face (ghost = the boundary cell): the physical flux."""
+    if h <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    un = mn / h
+    ut = mt / h
+    if GAM:
+        fh, fn, ft = physical_flux(h, un, ut, gp, gam_n, gam_t)
+    else:
+        fh, fn, ft = physical_flux(h, un, ut, gp, 1.0, 1.0)
+    return fh, fn, fn, ft, 0.0
+
+@njit(cache=True, inline="always", error_model="numpy")
+def xface(h, hu, hv, i, j, nx, p, SLOPE, HOLD, GAM, HLLC):
+    """Flux through the x-face between rows i-1 and i (0 <= i <= nx)."""
+    drive = p[P_TAN] if SLOPE else 0.0
+    if i == 0:
+        return boundary(h[0, j], hu[0, j], hv[0, j], p[P_GP], p[P_G1], p[P_G2], GAM)
+    if i == nx:
+        return boundary(h[nx - 1, j], hu[nx - 1, j], hv[nx - 1, j], p[P_GP], p[P_G1], p[P_G2], GAM)
+    return face(h[i - 1, j], hu[i - 1, j], hv[i - 1, j], h[i, j], hu[i, j], hv[i, j],
+                p[P_GP], p[P_G1], p[P_G2], drive, p[P_MU], 1.0 / p[P_DX], p[P_HDRY], HOLD, GAM, HLLC)
+
+@njit(cache=True, inline="always", error_model="numpy")
+def yface(h, hu, hv, i, j, ny, p, HOLD, GAM, HLLC):
+    """Flux through the y-face between columns j-1 and j (0 <= j <= ny), in the y frame."""
+    if j == 0:
+        return boundary(h[i, 0], hv[i, 0], hu[i, 0], p[P_GP], p[P_G3], p[P_G2], GAM)
+    if j == ny:
+        return boundary(h[i, ny - 1], hv[i, ny - 1], hu[i, ny - 1], p[P_GP], p[P_G3], p[P_G2], GAM)
+    return face(h[i, j - 1], hv[i, j - 1], hu[i, j - 1], h[i, j], hv[i, j], hu[i, j],
+                p[P_GP], p[P_G3], p[P_G2], 0.0, p[P_MU], 1.0 / p[P_DX], p[P_HDRY], HOLD, GAM, HLLC)
+
+@njit(cache=True, inline="always", error_model="numpy")
+def cell_speed(h, mx, my, p, GAM):
+    """Largest signal speed of one cell in x and in y [m/s] (0 if dry)."""
+    if h <= 0.0:
+        return 0.0
+    c2 = p[P_GP] * h
+    u = abs(mx) / h
+    v = abs(my) / h
+    if GAM:
+        g1 = p[P_G1]
+        g3 = p[P_G3]
+        ax = g1 * u + math.sqrt(g1 * (g1 - 1.0) * u * u + c2)
+        ay = g3 * v + math.sqrt(g3 * (g3 - 1.0) * v * v + c2)
+    else:
+        c = math.sqrt(c2)
+        ax = u + c
+        ay = v + c
+    return max(ax, ay)
+
+@njit(cache=True, inline="always", error_model="numpy")
+def relax(hnew, mx, my, dt, p, FRIC, SLOPE):
+    """Source and friction after the hyperbolic update (paper eqs 11-12)."""
+    if hnew < p[P_HDRY]:
+        return 0.0, 0.0
+    if SLOPE:
+        mx = mx + dt * p[P_GSIN] * hnew
+    if FRIC == FRICTIONLESS:
+        return mx, my
+    mnorm = math.sqrt(mx * mx + my * my)
+    if FRIC == COULOMB:
+        mu = p[P_MU]
+    else:
+        speed = mnorm / hnew
+        inertial = 2.5 * speed * p[P_D] / (hnew * math.sqrt(p[P_GP] * hnew))
+        mu = p[P_MU] + (p[P_MU2] - p[P_MU]) * inertial / (p[P_I0] + inertial)
+    thr = dt * mu * p[P_GP] * hnew
+    if mnorm <= thr:
+        return 0.0, 0.0
+    f = 1.0 - thr / mnorm
+    return mx * f, my * f
+
+@njit(cache=True, inline="always", error_model="numpy")
+def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE, HOLD, GAM, HLLC):
+    """Advance the window [i0, i1) x [j0, j1) by dt, writing the new state to hn, hun, hvn.
+
+    ``bufs`` is per-block scratch of shape (nblocks, 2, 4, ny); ``red`` receives one row
+    of reductions per block (wet bounding box, largest speed, moving/changed flags,
+    first bad cell, boundary outflow volume [m^3]).  Returns the number of blocks used.
+    """
+    nx, ny = h.shape
+    r = dt / p[P_DX]
+    face_len_dt = dt * p[P_DX]
+    nrows = i1 - i0
+    nb_max = bufs.shape[0]
+    bsize = (nrows + nb_max - 1) // nb_max
+    nb = (nrows + bsize - 1) // bsize
+    for b in prange(nb):
+        ib0 = i0 + b * bsize
+        ib1 = min(ib0 + bsize, i1)
+        imin = nx
+        imax = -1
+        jmin = ny
+        jmax = -1
+        amax = 0.0
+        moving = 0.0
+        changed = 0.0
+        bad_i = -1.0
+        bad_j = -1.0
+        out = 0.0
+        smax = 0.0
+        cur = 0
+        # left x-face of the block's first row
+        for j in range(j0, j1):
+            fh, fnl, fnr, ft, s = xface(h, hu, hv, ib0, j, nx, p, SLOPE, HOLD, GAM, HLLC)
+            if s > smax:
+                smax = s
+            bufs[b, cur, 0, j] = fh
+            bufs[b, cur, 2, j] = fnr
+            bufs[b, cur, 3, j] = ft
+        for i in range(ib0, ib1):
+            nxt = 1 - cur
+            for j in range(j0, j1):
+                fh, fnl, fnr, ft, s = xface(h, hu, hv, i + 1, j, nx, p, SLOPE, HOLD, GAM, HLLC)
+                if s > smax:
+                    smax = s
+                bufs[b, nxt, 0, j] = fh
+                bufs[b, nxt, 1, j] = fnl
+                bufs[b, nxt, 2, j] = fnr
+                bufs[b, nxt, 3, j] = ft
+            if i == 0:
+                for j in range(j0, j1):
+                    out -= bufs[b, cur, 0, j] * face_len_dt
+            if i == nx - 1:
+                for j in range(j0, j1):
+                    out += bufs[b, nxt, 0, j] * face_len_dt
+            gh_b, gnl_b, gnr_b, gt_b, s = yface(h, hu, hv, i, j0, ny, p, HOLD, GAM, HLLC)
+            if s > smax:
+                smax = s
+            if j0 == 0:
+                out -= gh_b * face_len_dt
+            for j in range(j0, j1):
+                gh_t, gnl_t, gnr_t, gt_t, s = yface(h, hu, hv, i, j + 1, ny, p, HOLD, GAM, HLLC)
+                if s > smax:
+                    smax = s
+                if j + 1 == ny:
+                    out += gh_t * face_len_dt
+                h0 = h[i, j]
+                dh = (bufs[b, nxt, 0, j] - bufs[b, cur, 0, j]) + (gh_t - gh_b)
+                dmx = (bufs[b, nxt, 1, j] - bufs[b, cur, 2, j]) + (gt_t - gt_b)
+                dmy = (bufs[b, nxt, 3, j] - bufs[b, cur, 3, j]) + (gnl_t - gnr_b)
+                hnew = h0 - r * dh
+                mx = hu[i, j] - r * dmx
+                my = hv[i, j] - r * dmy
+                mx, my = relax(hnew, mx, my, dt, p, FRIC, SLOPE)
+                hn[i, j] = hnew
+                hun[i, j] = mx
+                hvn[i, j] = my
+                if not (hnew >= 0.0 and math.isfinite(hnew) and math.isfinite(mx)
+                        and math.isfinite(my)):
+                    if bad_i < 0.0:
+                        bad_i = float(i)
+                        bad_j = float(j)
+                elif hnew > 0.0:
+                    if i < imin:
+                        imin = i
+                    if i > imax:
+                        imax = i
+                    if j < jmin:
+                        jmin = j
+                    if j > jmax:
+                        jmax = j
+                    a = cell_speed(hnew, mx, my, p, GAM)
+                    if a > amax:
+                        amax = a
+                if mx != 0.0 or my != 0.0:
+                    moving = 1.0
+                if hnew != h0:
+                    changed = 1.0
+                gh_b = gh_t
+                gnr_b = gnr_t
+                gt_b = gt_t
+            cur = nxt
+        red[b, _IMIN] = imin
+        red[b, _IMAX] = imax
+        red[b, _JMIN] = jmin
+        red[b, _JMAX] = jmax
+        red[b, _AMAX] = amax
+        red[b, _MOVING] = moving
+        red[b, _CHANGED] = changed
+        red[b, _BAD_I] = bad_i
+        red[b, _BAD_J] = bad_j
+        red[b, _OUT] = out
+        red[b, _SMAX] = smax
+    return nb
+
+
+@lru_cache(maxsize=None)
+def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
+    """Compile (or load from cache) the step kernel and run loop for one set of effects.
+
+    Parameters
+    ----------
+    friction : int
+        FRICTIONLESS, COULOMB or MU_I.
+    slope : bool
+        The plane is inclined (a down-slope gravity source is applied).
+    gamma : bool
+        Some shape factor differs from 1.
+    hllc : bool
+        HLLC (True) or HLL (False) fluxes.
+
+    Returns
+    -------
+    tuple
+        ``(step, run, max_speed)``: the parallel step kernel, the run loop and the
+        wave-speed function used for the first time step.
+    """
+    FRIC = friction
+    SLOPE = slope
+    GAM = gamma
+    HLLC = hllc
+    HOLD = friction != FRICTIONLESS
+
+    @njit(cache=True, error_model="numpy")
+    def max_speed(h, hu, hv, p):
+        """Largest signal speed over the grid [m/s]."""
+        nx, ny = h.shape
+        a = 0.0
+        for i in range(nx):
+            for j in range(ny):
+                s = cell_speed(h[i, j], hu[i, j], hv[i, j], p, GAM)
+                if s > a:
+                    a = s
+        return a
+
+    @njit(cache=True, parallel=True, error_model="numpy")
+    def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_steps, p,
+            stop_on_arrest, stop_on_outflow, front_j, front_thr, front, nfront, nthreads):
+        """Repeat :func:`step` until arrest, t_end, outflow, failure or max_steps.
+
+        ``win`` (int64[4]: i0, i1, j0, j1) is updated in place; the window only grows.
+        ``front`` (float64[n, 2]) receives (t, x-index position) rows from ``nfront`` on.
+        ``nthreads`` sets the number of row blocks (4 per thread).
+
+        Returns
+        -------
+        tuple
+            (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow_volume,
+            nfront, bad_i, bad_j, dt_last, steps_redone) with (h, hu, hv) the current
+            state.  The next step's speed estimate is the larger of the new state's cell
+            speeds and the last step's face speeds.
+        """
+        nx, ny = h.shape
+        nb_max = 4 * nthreads
+        bufs = np.empty((nb_max, 2, 4, ny))
+        red = np.empty((nb_max, _NRED))
+        cell_updates = 0
+        outflow = 0.0
+        code = RUN_T_END
+        dt = 0.0
+        redone = 0
+        courant_max = min(CFL_LIMIT, 1.1 * p[P_CFL])
+        bad_i = -1
+        bad_j = -1
+        while True:
+            if steps >= max_steps:
+                code = RUN_MAX_STEPS
+                break
+            if t >= t_end:
+                code = RUN_T_END
+                break
+            if front.shape[0] > 0 and nfront >= front.shape[0]:
+                code = RUN_FRONT_FULL
+                break
+            if amax <= 0.0:
+                dt = t_end - t
+            else:
+                dt = p[P_CFL] * p[P_DX] / amax
+            if t + dt > t_end:
+                dt = t_end - t
+            i0 = win[0]
+            i1 = win[1]
+            j0 = win[2]
+            j1 = win[3]
+            # The face signal speeds of this state are known only once its fluxes are: if
+            # they exceed what dt allows, redo the step (from the same state) with a dt
+            # that respects them.  A small excess over the target cfl is tolerated, never
+            # one over the scheme's limit.
+            nb = 0
+            smax = 0.0
+            for attempt in range(2):
+                nb = step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE,
+                          HOLD, GAM, HLLC)
+                cell_updates += (i1 - i0) * (j1 - j0)
+                smax = 0.0
+                for b in range(nb):
+                    smax = max(smax, red[b, _SMAX])
+                if attempt == 1 or not (dt * smax > courant_max * p[P_DX]):
+                    break
+                dt = p[P_CFL] * p[P_DX] / smax
+                redone += 1
+            imin = nx
+            imax = -1
+            jmin = ny
+            jmax = -1
+            moving = False
+            changed = False
+            out = 0.0
+            amax = smax
+            for b in range(nb):
+                if red[b, _BAD_I] >= 0.0 and bad_i < 0:
+                    bad_i = int(red[b, _BAD_I])
+                    bad_j = int(red[b, _BAD_J])
+                imin = min(imin, int(red[b, _IMIN]))
+                imax = max(imax, int(red[b, _IMAX]))
+                jmin = min(jmin, int(red[b, _JMIN]))
+                jmax = max(jmax, int(red[b, _JMAX]))
+                amax = max(amax, red[b, _AMAX])
+                moving = moving or red[b, _MOVING] > 0.0
+                changed = changed or red[b, _CHANGED] > 0.0
+                out += red[b, _OUT]
+            # the new state becomes the current one
+            h, hn = hn, h
+            hu, hun = hun, hu
+            hv, hvn = hvn, hv
+            t += dt
+            steps += 1
+            outflow += out
+            if bad_i >= 0:
+                code = RUN_FAILED
+                break
+            if not full_window and imax >= 0:
+                win[0] = min(win[0], max(imin - 1, 0))
+                win[1] = max(win[1], min(imax + 2, nx))
+                win[2] = min(win[2], max(jmin - 1, 0))
+                win[3] = max(win[3], min(jmax + 2, ny))
+            if front.shape[0] > 0:
+                pos = -1.0
+                for i in range(win[1] - 1, win[0] - 1, -1):
+                    if h[i, front_j] > front_thr:
+                        pos = float(i)
+                        if i + 1 < nx:
+                            hi = h[i, front_j]
+                            hnext = h[i + 1, front_j]
+                            pos += (hi - front_thr) / (hi - hnext)
+                        break
+                front[nfront, 0] = t
+                front[nfront, 1] = pos
+                nfront += 1
+            if stop_on_arrest and not moving and not changed:
+                code = RUN_ARRESTED
+                break
+            if stop_on_outflow and out > 0.0:
+                code = RUN_OUTFLOW
+                break
+        return (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow,
+                nfront, bad_i, bad_j, dt, redone)
+
+    return step, run, max_speed

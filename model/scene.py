@@ -1,0 +1,384 @@
+"""Scene: the frozen, SI-float description of one shallow-layer simulation.
+
+Everything the solver needs is here and nothing else: no units objects, no files, no
+configuration dictionaries.  Lengths are metres, times seconds, angles radians.
+
+Coordinates: ``x`` points down-slope and ``y`` across; the computational domain spans
+``0 <= x <= nx*dx`` (``x = 0`` is the up-slope edge) and ``0 <= y <= ny*dx``.  Cell ``(i, j)``
+has its centre at ``((i + 1/2) dx, (j + 1/2) dx)``.  Results are reported with the origin on
+the release axis (the centre of the first release).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Union
+
+#: Gravitational acceleration used by default [m s^-2].
+G_STANDARD = 9.81
+
+#: The largest CFL number for which the unsplit first-order update keeps depth non-negative.
+CFL_LIMIT = 0.5
+
+
+# --------------------------------------------------------------------------- friction laws
+@dataclass(frozen=True)
+class Frictionless:
+    """No basal friction (verification against exact solutions only)."""
+
+    kind = "none"
+
+
+@dataclass(frozen=True)
+class Coulomb:
+    """Constant Coulomb friction, ``mu = tan(delta)``.
+
+    Parameters
+    ----------
+    delta : float
+        Basal friction angle [rad].
+    """
+
+    delta: float
+    kind = "coulomb"
+
+    @property
+    def mu(self) -> float:
+        """Friction coefficient tan(delta) [-]."""
+        return math.tan(self.delta)
+
+    @property
+    def mu_static(self) -> float:
+        """Friction coefficient at rest [-]."""
+        return self.mu
+
+
+@dataclass(frozen=True)
+class MuI:
+    """The mu(I) law: ``mu = mu_s + (mu_2 - mu_s) / (I0 / I + 1)`` (paper eq. 9).
+
+    Parameters
+    ----------
+    delta_s : float
+        Friction angle at vanishing inertial number [rad].
+    delta_2 : float
+        Limiting friction angle at large inertial number [rad].
+    I0 : float
+        Inertial-number constant [-]; 0.3 for glass beads (GDR MiDi).
+    """
+
+    delta_s: float
+    delta_2: float
+    I0: float = 0.3
+    kind = "mui"
+
+    @property
+    def mu_s(self) -> float:
+        """tan(delta_s) [-]."""
+        return math.tan(self.delta_s)
+
+    @property
+    def mu_2(self) -> float:
+        """tan(delta_2) [-]."""
+        return math.tan(self.delta_2)
+
+    @property
+    def mu_static(self) -> float:
+        """Friction coefficient at rest [-]."""
+        return self.mu_s
+
+
+Friction = Union[Frictionless, Coulomb, MuI]
+
+
+# --------------------------------------------------------------------------- releases
+@dataclass(frozen=True)
+class Cylinder:
+    """A cylindrical column released from rest (or with a uniform velocity).
+
+    Parameters
+    ----------
+    x, y : float
+        Centre of the column in domain coordinates [m].
+    radius : float
+        Column radius r0 [m].
+    height : float
+        Column height h0, measured normal to the plane [m].
+    u, v : float
+        Initial velocity [m s^-1] (0 for a release from rest).
+    """
+
+    x: float
+    y: float
+    radius: float
+    height: float
+    u: float = 0.0
+    v: float = 0.0
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned block of uniform depth ``height`` on ``[x0, x1] x [y0, y1]`` [m].
+
+    Used for dam breaks (a box reaching the domain edges) and sliding blocks.
+    """
+
+    x0: float
+    x1: float
+    y0: float
+    y1: float
+    height: float
+    u: float = 0.0
+    v: float = 0.0
+
+
+@dataclass(frozen=True)
+class Cone:
+    """A conical heap ``h = height * (1 - r / radius)`` centred at ``(x, y)`` [m], at rest."""
+
+    x: float
+    y: float
+    radius: float
+    height: float
+
+
+Release = Union[Cylinder, Box, Cone]
+
+
+# --------------------------------------------------------------------------- outputs
+@dataclass(frozen=True)
+class Outputs:
+    """Outputs wanted beyond the final deposit (always returned).
+
+    Parameters
+    ----------
+    front : bool
+        Record the down-slope front position along the centre line at every step.
+    front_threshold : float or None
+        Depth that marks the front [m]; ``None`` uses one grain diameter.
+    snapshot_times : tuple of float
+        Times at which to keep a copy of the depth field [s].
+    """
+
+    front: bool = False
+    front_threshold: float | None = None
+    snapshot_times: tuple[float, ...] = ()
+
+
+# --------------------------------------------------------------------------- the scene
+SCHEMES = ("hllc", "hll")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A complete, immutable description of one run, in SI floats.
+
+    Parameters
+    ----------
+    dx : float
+        Cell size, the same in x and y [m].
+    nx, ny : int
+        Number of cells down-slope and across.
+    slope : float
+        Inclination of the plane theta [rad].
+    friction : Frictionless, Coulomb or MuI
+        The basal friction law (always explicit).
+    releases : tuple of Cylinder, Box or Cone
+        The initial material; the first one defines the release axis (origin of results).
+    grain_diameter : float
+        Grain diameter d [m] (used by mu(I) and as the default front threshold).
+    gamma : tuple of 3 floats
+        Shape factors (Gamma1, Gamma2, Gamma3) [-].
+    cfl : float
+        Courant number, ``0 < cfl <= 0.5``.
+    t_max : float
+        Time limit [s]; a run that has not arrested by then ends "time_limit".
+    film_depth : float
+        Uniform initial film added everywhere [m] (0: a dry bed).
+    dry_fraction : float
+        Depths below ``dry_fraction * h_ref`` carry no velocity; ``h_ref`` is the largest
+        release height.  Relative, never an absolute length; no mass is ever removed.
+    scheme : str
+        Riemann solver: "hllc" (default) or "hll".
+    active_window : bool
+        Step only the bounding box of the material plus a margin (True) or every cell.
+    stop_on_arrest : bool
+        End the run at the first step in which nothing moves (True), or continue to
+        ``t_max`` / ``max_steps`` (to check that rest stays rest).
+    stop_on_outflow : bool
+        End the run as soon as mass leaves the domain.
+    max_steps : int
+        Hard cap on the number of steps (never loop forever).
+    g : float
+        Gravitational acceleration [m s^-2].
+    outputs : Outputs
+        What to record besides the final state.
+    """
+
+    dx: float = 2.5e-3
+    nx: int = 800
+    ny: int = 480
+    slope: float = 0.0
+    friction: Friction = field(default_factory=lambda: Coulomb(math.radians(30.0)))
+    releases: tuple[Release, ...] = ()
+    grain_diameter: float = 100e-6
+    gamma: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    cfl: float = 0.45
+    t_max: float = 30.0
+    film_depth: float = 0.0
+    dry_fraction: float = 1e-10
+    scheme: str = "hllc"
+    active_window: bool = True
+    stop_on_arrest: bool = True
+    stop_on_outflow: bool = True
+    max_steps: int = 5_000_000
+    g: float = G_STANDARD
+    outputs: Outputs = field(default_factory=Outputs)
+
+    def __post_init__(self) -> None:
+        problems = []
+        if not (self.dx > 0 and math.isfinite(self.dx)):
+            problems.append(f"dx must be a positive length in metres, got {self.dx!r}")
+        if int(self.nx) != self.nx or self.nx < 3 or int(self.ny) != self.ny or self.ny < 1:
+            problems.append(f"nx >= 3 and ny >= 1 must be integers, got {self.nx!r}, {self.ny!r}")
+        if not (0.0 <= self.slope < math.pi / 2):
+            problems.append(f"slope must be in [0, pi/2) rad, got {self.slope!r}")
+        if not (0.0 < self.cfl <= CFL_LIMIT):
+            problems.append(
+                f"cfl must be in (0, {CFL_LIMIT}] (the limit of the unsplit first-order "
+                f"scheme for non-negative depth), got {self.cfl!r}"
+            )
+        if self.scheme not in SCHEMES:
+            problems.append(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
+        if len(self.gamma) != 3 or any(not (gi >= 1.0) for gi in self.gamma):
+            problems.append(f"shape factors must be three numbers >= 1, got {self.gamma!r}")
+        if not self.releases:
+            problems.append("a scene needs at least one release")
+        for rel in self.releases:
+            if not isinstance(rel, (Cylinder, Box, Cone)):
+                problems.append(f"unknown release {rel!r}")
+            elif rel.height <= 0:
+                problems.append(f"release height must be positive, got {rel!r}")
+        if not isinstance(self.friction, (Frictionless, Coulomb, MuI)):
+            problems.append(f"friction must be Frictionless, Coulomb or MuI, got {self.friction!r}")
+        if isinstance(self.friction, MuI) and not self.grain_diameter > 0:
+            problems.append("mu(I) friction needs a positive grain diameter")
+        if not (self.t_max > 0) or self.max_steps < 1:
+            problems.append("t_max and max_steps must be positive")
+        if self.film_depth < 0 or not (0 < self.dry_fraction < 1e-2):
+            problems.append("film_depth must be >= 0 and dry_fraction in (0, 1e-2)")
+        if problems:
+            raise ValueError("invalid Scene: " + "; ".join(problems))
+
+    # ------------------------------------------------------------------ derived values
+    @property
+    def length_x(self) -> float:
+        """Domain length down-slope [m]."""
+        return self.nx * self.dx
+
+    @property
+    def length_y(self) -> float:
+        """Domain width across the slope [m]."""
+        return self.ny * self.dx
+
+    @property
+    def origin(self) -> tuple[float, float]:
+        """The release axis in domain coordinates [m] (centre of the first release)."""
+        rel = self.releases[0]
+        if isinstance(rel, Box):
+            return (0.5 * (rel.x0 + rel.x1), 0.5 * (rel.y0 + rel.y1))
+        return (rel.x, rel.y)
+
+    @property
+    def h_ref(self) -> float:
+        """Reference depth: the largest release height [m]."""
+        return max(rel.height for rel in self.releases)
+
+    @property
+    def h_dry(self) -> float:
+        """Depth below which a cell carries no velocity [m]."""
+        return self.dry_fraction * self.h_ref
+
+    @property
+    def front_threshold(self) -> float:
+        """Depth that marks the front in the front series [m]."""
+        t = self.outputs.front_threshold
+        return self.grain_diameter if t is None else t
+
+    def with_(self, **changes) -> "Scene":
+        """A copy with some fields replaced (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """A plain, JSON-serialisable description (for hashing, caching and metadata)."""
+
+        def plain(obj):
+            if hasattr(obj, "__dataclass_fields__"):
+                out = {"type": type(obj).__name__}
+                out.update({f.name: plain(getattr(obj, f.name)) for f in fields(obj)})
+                return out
+            if isinstance(obj, (tuple, list)):
+                return [plain(o) for o in obj]
+            return obj
+
+        return plain(self)
+
+
+def paper_scene(
+    h0: float,
+    slope: float,
+    friction: Friction,
+    *,
+    r0: float = 0.05,
+    grain_diameter: float = 100e-6,
+    dx: float = 2.5e-3,
+    nx: int = 800,
+    ny: int = 480,
+    release_x: float = 0.5,
+    **kwargs,
+) -> Scene:
+    """The paper's configuration: one cylinder on a 2 m x 1.2 m plane (Section II).
+
+    Parameters
+    ----------
+    h0 : float
+        Column height [m].
+    slope : float
+        Plane inclination [rad].
+    friction : Frictionless, Coulomb or MuI
+        Friction law.
+    r0 : float
+        Column radius [m] (5 cm in the paper).
+    grain_diameter : float
+        Grain diameter [m].
+    dx : float
+        Cell size [m] (2.5 mm in the paper).
+    nx, ny : int
+        Grid size (800 x 480 in the paper).
+    release_x : float
+        Distance of the column axis from the up-slope edge [m]; the paper does not say,
+        0.5 m is our default.  The column is centred across the plane.
+    **kwargs
+        Further :class:`Scene` fields.
+    """
+    rel = Cylinder(x=release_x, y=0.5 * ny * dx, radius=r0, height=h0)
+    return Scene(
+        dx=dx, nx=nx, ny=ny, slope=slope, friction=friction, releases=(rel,),
+        grain_diameter=grain_diameter, **kwargs,
+    )
+
+
+def cylinder_height(mass: float, bulk_density: float, r0: float) -> float:
+    """Height of a cylinder of given mass [m]: ``M / (rho_bulk * pi * r0^2)``.
+
+    Parameters
+    ----------
+    mass : float
+        Released mass [kg].
+    bulk_density : float
+        Bulk density [kg m^-3].
+    r0 : float
+        Cylinder radius [m].
+    """
+    return mass / (bulk_density * math.pi * r0 * r0)
