@@ -2,7 +2,8 @@
 
 Public entry points::
 
-    from labdata import open_store, ingest
+    from labdata import open_store
+    from labdata.ingest import ingest
     store = open_store()            # bundled packages + $SLUMPLAB_STORE (or a path)
     store.experiments()             # one row per experiment (pint-pandas columns)
     store.release(exp_id)           # Release record; .h0_model is the h0 a simulation uses
@@ -17,10 +18,10 @@ Modules: :mod:`labdata.units` (the one pint registry), :mod:`labdata.nomenclatur
 """
 
 from .checks import ConsistencyWarning, model_h0
-from .ingest import IngestError, IngestResult, ingest
+from .ingest import IngestError, IngestResult  # not ``ingest``: it would hide the module
 from .records import Release
 from .store import Store, open_store
 from .tables import Problem, TableError, read_table, write_table
 
-__all__ = ["open_store", "Store", "Release", "ingest", "IngestError", "IngestResult",
+__all__ = ["open_store", "Store", "Release", "IngestError", "IngestResult",
            "ConsistencyWarning", "model_h0", "Problem", "TableError", "read_table", "write_table"]
