@@ -164,45 +164,50 @@ def _symmetrise(h: np.ndarray, hu: np.ndarray, hv: np.ndarray, square: bool) -> 
     The symmetries checked are y -> -y (about the domain's centre line) and, on a square
     grid at theta = 0, x <-> y; a field that has them to 1e-9 of its maximum gets every
     cell set to the value of one representative of its orbit (a copy, not an average, so
-    the result is exactly invariant).  Momenta must be zero for x <-> y.
+    the result is exactly invariant).  Momenta must be zero for x <-> y.  A release that
+    is symmetric by design changes by round-off only (~1e-15 of its depth).
     """
     nx, ny = h.shape
-    tol = 1e-9 * max(float(np.abs(h).max()), 1e-300)
-    mom_tol = 1e-9 * max(float(np.abs(hu).max()), float(np.abs(hv).max()), 1e-300)
-    mirror = (np.abs(h - h[:, ::-1]).max() <= tol and np.abs(hu - hu[:, ::-1]).max() <= mom_tol
-              and np.abs(hv + hv[:, ::-1]).max() <= mom_tol)
-    at_rest = not hu.any() and not hv.any()
-    transpose = square and at_rest and np.abs(h - h.T).max() <= tol
-    if not (mirror or transpose):
-        return
-    ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-    generators = []
-    if mirror:
-        generators.append(lambda a, b: (a, ny - 1 - b))
-    if transpose:
-        generators.append(lambda a, b: (b, a))
-    # close the set of images under the generators (the group they generate)
-    images = {ii.tobytes() + jj.tobytes(): (ii, jj)}
-    frontier = list(images.values())
-    while frontier:
-        new = []
-        for a, b in frontier:
-            for gen in generators:
-                c, d = gen(a, b)
-                key = c.tobytes() + d.tobytes()
-                if key not in images:
-                    images[key] = (c, d)
-                    new.append((c, d))
-        frontier = new
-    rep = np.min([a * ny + b for a, b in images.values()], axis=0)
-    flat = rep.ravel()
-    h[...] = h.ravel()[flat].reshape(h.shape)
-    if mirror and not transpose:
-        sign = np.where(jj >= ny - ny // 2, -1.0, 1.0)  # hv is odd under y -> -y
-        hu[...] = hu.ravel()[flat].reshape(h.shape)
-        hv[...] = sign * hv.ravel()[flat].reshape(h.shape)
+    rows = np.flatnonzero(h.any(axis=1))
+    cols = np.flatnonzero(h.any(axis=0))
+    if rows.size == 0 or rows.size == nx and cols.size == ny:  # empty, or a film: compare all
+        i0, i1, j0, j1 = 0, nx, 0, ny
+    else:
+        i0, i1, j0, j1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    hb, hub, hvb = h[i0:i1], hu[i0:i1], hv[i0:i1]  # rows holding material
+    tol = 1e-9 * max(float(np.abs(hb).max()), 1e-300)
+    mom_tol = 1e-9 * max(float(np.abs(hub).max()), float(np.abs(hvb).max()), 1e-300)
+    mirror = (j0 + j1 == ny  # the material's extent is centred across
+              and np.abs(hb - hb[:, ::-1]).max() <= tol
+              and np.abs(hub - hub[:, ::-1]).max() <= mom_tol
+              and np.abs(hvb + hvb[:, ::-1]).max() <= mom_tol)
+    at_rest = not hub.any() and not hvb.any()
+    transpose = (square and at_rest and (i0, i1) == (j0, j1)
+                 and np.abs(h - h.T).max() <= tol)
+    if mirror:  # the upper half copies the lower half, mirrored
+        half = ny // 2
+        h[:, ny - half:] = h[:, :half][:, ::-1]
+        hu[:, ny - half:] = hu[:, :half][:, ::-1]
+        hv[:, ny - half:] = -hv[:, :half][:, ::-1]
         if ny % 2:
-            hv[:, ny // 2] = 0.0
+            hv[:, half] = 0.0
+    if transpose and not mirror:  # the upper triangle copies the lower one
+        upper = np.triu_indices(nx, 1)
+        h[upper] = h.T[upper]
+    elif transpose:  # the whole symmetry group of the square: one value per orbit
+        h[...] = _orbit_representatives(h)
+
+
+def _orbit_representatives(h: np.ndarray) -> np.ndarray:
+    """Each cell takes the value of the first cell of its orbit under the square's symmetries."""
+    n = h.shape[0]
+    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    images = []
+    for a, b in ((ii, jj), (jj, ii)):
+        for c, d in ((a, b), (n - 1 - a, b), (a, n - 1 - b), (n - 1 - a, n - 1 - b)):
+            images.append(c * n + d)
+    rep = np.min(images, axis=0)
+    return h.ravel()[rep.ravel()].reshape(h.shape)
 
 
 def release_volume(scene: Scene) -> float:

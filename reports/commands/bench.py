@@ -1,0 +1,103 @@
+"""``slumplab bench``: solver speed on the paper's grid (measured, never asserted)."""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import statistics
+import time
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="benchmark the solver (time to arrest, cell updates per second)",
+        description="Paper grid (800 x 480, dx 2.5 mm), M = 0.5 kg, slope 10 deg, Coulomb 30 deg "
+                    "and mu(I) 24/30 deg, each run to arrest on 1 and 2 threads; and the "
+                    "kernel's throughput on a fully wet grid (1 mm film, frictionless, 200 steps).",
+    )
+    p.add_argument("--threads", default="1,2", help="thread counts, comma-separated (1,2)")
+    p.add_argument("--repeat", type=int, default=3, help="timed repetitions (median reported)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def bench_cases():
+    """The benchmark scenes: {name: Scene}."""
+    from model import Coulomb, MuI, cylinder_height, paper_scene
+
+    h0 = cylinder_height(0.5, 1400.0, 0.05)
+    slope = math.radians(10.0)
+    return {
+        "coulomb_30": paper_scene(h0, slope, Coulomb(math.radians(30.0))),
+        "mui_24_30": paper_scene(h0, slope, MuI(math.radians(24.0), math.radians(30.0))),
+    }
+
+
+def wet_scene():
+    """Fully wet grid: the paper cylinder on a 1 mm film everywhere, frictionless, 200 steps."""
+    from model import Frictionless, cylinder_height, paper_scene
+
+    return paper_scene(
+        cylinder_height(0.5, 1400.0, 0.05), math.radians(10.0), Frictionless(),
+        film_depth=1e-3, max_steps=200, stop_on_outflow=False, stop_on_arrest=False,
+        active_window=False,
+    )
+
+
+def run(args) -> int:
+    import numba
+
+    from model import compile_kernels, simulate
+
+    threads = [int(t) for t in args.threads.split(",") if t.strip()]
+    cases = bench_cases()
+    wet = wet_scene()
+    compile_s = {name: compile_kernels(sc) for name, sc in cases.items()}
+    compile_s["wet"] = compile_kernels(wet)
+    out = {
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "cpus": __import__("os").cpu_count(),
+        "numba": numba.__version__,
+        "threads": {},
+    }
+    for n in threads:
+        numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+        row = {"cases": {}}
+        for name, sc in cases.items():
+            times, res = [], None
+            for _ in range(max(args.repeat, 1)):
+                t0 = time.perf_counter()
+                res = simulate(sc)
+                times.append(time.perf_counter() - t0)
+            row["cases"][name] = {
+                "compile_s": compile_s[name],
+                "time_to_arrest_s": statistics.median(times),
+                "solver_loop_s": res.wall_time,
+                "steps": res.steps,
+                "status": res.status,
+                "arrest_time_s": res.arrest_time,
+                "cells_per_step": res.cells_per_step,
+                "mcups": res.cell_updates / res.wall_time / 1e6,
+            }
+        rates = []
+        for _ in range(max(args.repeat, 1)):
+            res = simulate(wet)
+            rates.append(res.cell_updates / res.wall_time / 1e6)
+        row["wet_kernel_mcups"] = statistics.median(rates)
+        row["wet_steps"] = res.steps
+        out["threads"][str(n)] = row
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"slumplab bench on {out['machine']} ({out['cpus']} CPUs), numba {out['numba']}")
+    for n, row in out["threads"].items():
+        print(f"\n{n} thread(s): fully wet kernel {row['wet_kernel_mcups']:.1f} M cell updates/s "
+              f"({row['wet_steps']} steps, 800 x 480 cells)")
+        for name, c in row["cases"].items():
+            print(f"  {name:11s} {c['status']:9s} time to arrest {c['time_to_arrest_s'] * 1e3:7.1f} ms"
+                  f"  (compile/load {c['compile_s']:.2f} s, {c['steps']} steps, "
+                  f"{c['cells_per_step']:.0f} cells/step, {c['mcups']:.1f} Mcups, "
+                  f"t_arrest {c['arrest_time_s']:.3f} s)")
+    return 0

@@ -1,0 +1,163 @@
+"""``slumplab simulate``: run one scene and print the deposit's measures."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from reports.cli import UsageError
+
+#: CLI option -> SceneRequest key.
+_OPTIONS = ("mass", "h0", "r0", "bulk_density", "slope", "friction", "delta", "delta_s",
+            "delta_2", "i0", "grain", "dx", "nx", "ny", "release_x", "t_max", "cfl")
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="run the shallow-layer model on one release",
+        description="Run one release to arrest. Quantities carry units: 0.5kg, 10deg, 2.5mm, "
+                    "100um. Defaults are the paper's (r0 5 cm, bulk density 1.4 g/cm^3, "
+                    "dx 2.5 mm, 800 x 480 cells, M = 0.5 kg, slope 10 deg, Coulomb 30 deg).",
+    )
+    p.add_argument("scene", nargs="?", help="scene TOML file (keys as the options below)")
+    p.add_argument("--mass", help="released mass, e.g. 0.5kg (sets h0 from r0 and bulk density)")
+    p.add_argument("--h0", help="column height, e.g. 4.3cm (overrides --mass)")
+    p.add_argument("--r0", help="column radius (default 5cm)")
+    p.add_argument("--bulk-density", dest="bulk_density", help="default 1.4g/cm^3")
+    p.add_argument("--slope", help="plane inclination, e.g. 10deg")
+    p.add_argument("--friction", choices=("coulomb", "mui", "none"))
+    p.add_argument("--delta", help="Coulomb friction angle (default 30deg)")
+    p.add_argument("--delta-s", dest="delta_s", help="mu(I) delta_s (default 24deg)")
+    p.add_argument("--delta-2", dest="delta_2", help="mu(I) delta_2 (default 30deg)")
+    p.add_argument("--i0", type=float, help="mu(I) I0 (default 0.3)")
+    p.add_argument("--grain", help="grain diameter (default 100um)")
+    p.add_argument("--dx", help="cell size (default 2.5mm)")
+    p.add_argument("--nx", type=int, help="cells down-slope (default 800)")
+    p.add_argument("--ny", type=int, help="cells across (default 480)")
+    p.add_argument("--release-x", dest="release_x", help="column axis from the up-slope edge (0.5m)")
+    p.add_argument("--t-max", dest="t_max", help="time limit (default 30s)")
+    p.add_argument("--cfl", type=float, help="Courant number (default 0.45, at most 0.5)")
+    p.add_argument("--edge", help="depth that marks the deposit edge (default: one grain)")
+    p.add_argument("--out", help="folder for the final deposit (.npz) and a contour map (.png)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _summary(result, h_edge: float) -> dict:
+    from validation.metrics import field_metrics
+
+    m = field_metrics(result.h, result.x, result.y, h_edge)
+    return {
+        "status": result.status,
+        "arrest_time_s": result.arrest_time,
+        "steps": result.steps,
+        "x_d_m": m.x_d,
+        "x_inf_m": m.x_inf,
+        "y_inf_m": m.y_inf,
+        "aspect_ratio": m.aspect_ratio,
+        "h_inf_m": m.h_inf,
+        "mass_relative_error": result.mass_relative_error,
+        "wall_time_s": result.wall_time,
+        "cell_updates": result.cell_updates,
+    }
+
+
+def run(args) -> int:
+    from model import simulate
+    from validation.metrics import default_edge_threshold
+    from validation.scenes import SceneInputError, SceneRequest, read_scene_toml, si
+
+    try:
+        options = read_scene_toml(args.scene) if args.scene else {}
+        options.update({k: getattr(args, k) for k in _OPTIONS if getattr(args, k) is not None})
+        scene = SceneRequest(options).scene()
+        h_edge = si("h0", args.edge) if args.edge else default_edge_threshold(scene.grain_diameter)
+    except SceneInputError as exc:
+        raise UsageError(str(exc)) from None
+    result = simulate(scene)
+    summary = _summary(result, h_edge)
+    if args.out:
+        _save(result, summary, Path(args.out))
+    if args.json:
+        print(json.dumps(summary, default=_json_default))
+    else:
+        _print(result, summary)
+    return 0 if result.status != "failed" else 1
+
+
+def _json_default(obj):
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    raise TypeError(obj)
+
+
+def _fmt(v, unit="", scale=1.0, digits=4):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "n/a"
+    return f"{v * scale:.{digits}g}{unit}"
+
+
+def _print(result, s: dict) -> None:
+    print(f"status          {s['status']}  ({result.reason})")
+    print(f"arrest time     {_fmt(s['arrest_time_s'], ' s')}")
+    print(f"x_d             {_fmt(s['x_d_m'], ' cm', 100)}")
+    print(f"x_inf           {_fmt(s['x_inf_m'], ' cm', 100)}")
+    print(f"y_inf           {_fmt(s['y_inf_m'], ' cm', 100)}")
+    print(f"y_inf/x_inf     {_fmt(s['aspect_ratio'])}")
+    print(f"h_inf           {_fmt(s['h_inf_m'], ' mm', 1000)}")
+    print(f"mass rel. error {s['mass_relative_error']:.3e}")
+    print(f"steps           {s['steps']}  ({result.cells_per_step:.0f} cells/step)")
+    print(f"wall time       {s['wall_time_s']:.3f} s (+{result.compile_time:.2f} s compile/load)")
+
+
+def _save(result, summary: dict, out: Path) -> None:
+    """Write deposit.npz (fields in SI with units and the scene in its metadata) and a PNG."""
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {
+        "units": {"h": "m", "hu": "m^2/s", "hv": "m^2/s", "x": "m", "y": "m"},
+        "coordinates": "x down-slope, y across, origin on the release axis",
+        "scene": result.scene.to_dict(),
+        "solver_version": result.solver_version,
+        "summary": summary,
+    }
+    fd, tmp = tempfile.mkstemp(dir=out, suffix=".npz.tmp")
+    os.close(fd)
+    with open(tmp, "wb") as fh:
+        np.savez_compressed(fh, h=result.h, hu=result.hu, hv=result.hv, x=result.x, y=result.y,
+                            metadata=np.array(json.dumps(meta, default=_json_default)))
+    os.replace(tmp, out / "deposit.npz")
+    _contour_png(result, out / "deposit.png")
+
+
+def _contour_png(result, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    h = result.h
+    wet = np.argwhere(h > 0)
+    i0, j0 = np.maximum(wet.min(axis=0) - 4, 0)
+    i1, j1 = np.minimum(wet.max(axis=0) + 5, h.shape)
+    x, y = result.x[i0:i1], result.y[j0:j1]
+    with plt.rc_context({"figure.dpi": 110}):
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        levels = np.arange(1e-3, max(h.max(), 2e-3) + 1e-3, 1e-3)
+        cs = ax.contour(x * 100, y * 100, h[i0:i1, j0:j1].T * 1000, levels=levels * 1000,
+                        linewidths=0.7, cmap="viridis")
+        fig.colorbar(cs, ax=ax, label="depth [mm]")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x, down-slope from the release axis [cm]")
+        ax.set_ylabel("y, across [cm]")
+        ax.set_title(f"final deposit ({result.status}), contour interval 1 mm")
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".png.tmp")
+        os.close(fd)
+        fig.savefig(tmp, format="png")
+        plt.close(fig)
+    os.replace(tmp, path)
