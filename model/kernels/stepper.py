@@ -26,8 +26,10 @@ flux is computed once (plus one row per block).
 
 from __future__ import annotations
 
+import hashlib
 import math
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 from numba import njit, prange
@@ -194,15 +196,10 @@ def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE,
         out = 0.0
         smax = 0.0
         cur = 0
-        # left x-face of the block's first row
-        for j in range(j0, j1):
-            fh, fnl, fnr, ft, s = xface(h, hu, hv, ib0, j, nx, p, SLOPE, HOLD, GAM, HLLC)
-            if s > smax:
-                smax = s
-            bufs[b, cur, 0, j] = fh
-            bufs[b, cur, 2, j] = fnr
-            bufs[b, cur, 3, j] = ft
-        for i in range(ib0, ib1):
+        # Rows ib0-1 .. ib1-1: each computes the x-face above it (i + 1/2) once; the first
+        # one only provides the left face of row ib0.  One call site per face kind keeps
+        # the compiled code small.
+        for i in range(ib0 - 1, ib1):
             nxt = 1 - cur
             for j in range(j0, j1):
                 fh, fnl, fnr, ft, s = xface(h, hu, hv, i + 1, j, nx, p, SLOPE, HOLD, GAM, HLLC)
@@ -212,55 +209,59 @@ def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE,
                 bufs[b, nxt, 1, j] = fnl
                 bufs[b, nxt, 2, j] = fnr
                 bufs[b, nxt, 3, j] = ft
+            if i < ib0:
+                cur = nxt
+                continue
             if i == 0:
                 for j in range(j0, j1):
                     out -= bufs[b, cur, 0, j] * face_len_dt
             if i == nx - 1:
                 for j in range(j0, j1):
                     out += bufs[b, nxt, 0, j] * face_len_dt
-            gh_b, gnl_b, gnr_b, gt_b, s = yface(h, hu, hv, i, j0, ny, p, HOLD, GAM, HLLC)
-            if s > smax:
-                smax = s
-            if j0 == 0:
-                out -= gh_b * face_len_dt
-            for j in range(j0, j1):
+            gh_b = 0.0
+            gnr_b = 0.0
+            gt_b = 0.0
+            for j in range(j0 - 1, j1):
                 gh_t, gnl_t, gnr_t, gt_t, s = yface(h, hu, hv, i, j + 1, ny, p, HOLD, GAM, HLLC)
                 if s > smax:
                     smax = s
+                if j + 1 == 0:
+                    out -= gh_t * face_len_dt
                 if j + 1 == ny:
                     out += gh_t * face_len_dt
-                h0 = h[i, j]
-                dh = (bufs[b, nxt, 0, j] - bufs[b, cur, 0, j]) + (gh_t - gh_b)
-                dmx = (bufs[b, nxt, 1, j] - bufs[b, cur, 2, j]) + (gt_t - gt_b)
-                dmy = (bufs[b, nxt, 3, j] - bufs[b, cur, 3, j]) + (gnl_t - gnr_b)
-                hnew = h0 - r * dh
-                mx = hu[i, j] - r * dmx
-                my = hv[i, j] - r * dmy
-                mx, my = relax(hnew, mx, my, dt, p, FRIC, SLOPE)
-                hn[i, j] = hnew
-                hun[i, j] = mx
-                hvn[i, j] = my
-                if not (hnew >= 0.0 and math.isfinite(hnew) and math.isfinite(mx)
-                        and math.isfinite(my)):
-                    if bad_i < 0.0:
-                        bad_i = float(i)
-                        bad_j = float(j)
-                elif hnew > 0.0:
-                    if i < imin:
-                        imin = i
-                    if i > imax:
-                        imax = i
-                    if j < jmin:
-                        jmin = j
-                    if j > jmax:
-                        jmax = j
-                    a = cell_speed(hnew, mx, my, p, GAM)
-                    if a > amax:
-                        amax = a
-                if mx != 0.0 or my != 0.0:
-                    moving = 1.0
-                if hnew != h0:
-                    changed = 1.0
+                if j >= j0:
+                    h0 = h[i, j]
+                    dh = (bufs[b, nxt, 0, j] - bufs[b, cur, 0, j]) + (gh_t - gh_b)
+                    dmx = (bufs[b, nxt, 1, j] - bufs[b, cur, 2, j]) + (gt_t - gt_b)
+                    dmy = (bufs[b, nxt, 3, j] - bufs[b, cur, 3, j]) + (gnl_t - gnr_b)
+                    hnew = h0 - r * dh
+                    mx = hu[i, j] - r * dmx
+                    my = hv[i, j] - r * dmy
+                    mx, my = relax(hnew, mx, my, dt, p, FRIC, SLOPE)
+                    hn[i, j] = hnew
+                    hun[i, j] = mx
+                    hvn[i, j] = my
+                    if not (hnew >= 0.0 and math.isfinite(hnew) and math.isfinite(mx)
+                            and math.isfinite(my)):
+                        if bad_i < 0.0:
+                            bad_i = float(i)
+                            bad_j = float(j)
+                    elif hnew > 0.0:
+                        if i < imin:
+                            imin = i
+                        if i > imax:
+                            imax = i
+                        if j < jmin:
+                            jmin = j
+                        if j > jmax:
+                            jmax = j
+                        a = cell_speed(hnew, mx, my, p, GAM)
+                        if a > amax:
+                            amax = a
+                    if mx != 0.0 or my != 0.0:
+                        moving = 1.0
+                    if hnew != h0:
+                        changed = 1.0
                 gh_b = gh_t
                 gnr_b = gnr_t
                 gt_b = gt_t
@@ -277,6 +278,15 @@ def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE,
         red[b, _OUT] = out
         red[b, _SMAX] = smax
     return nb
+
+
+def _source_key() -> str:
+    """SHA-256 of the kernel modules' source text."""
+    digest = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in sorted(p.name for p in here.glob("*.py")):
+        digest.update((here / name).read_bytes())
+    return digest.hexdigest()[:16]
 
 
 @lru_cache(maxsize=None)
@@ -305,6 +315,10 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
     GAM = gamma
     HLLC = hllc
     HOLD = friction != FRICTIONLESS
+    # numba's on-disk cache keys a function on its own file and closure, not on the
+    # functions it calls in other modules: a hash of the kernel sources in the closure
+    # makes a change to any of them recompile.
+    SOURCE_KEY = _source_key()
 
     @njit(cache=True, error_model="numpy")
     def max_speed(h, hu, hv, p):
@@ -336,7 +350,7 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
             speeds and the last step's face speeds.
         """
         nx, ny = h.shape
-        nb_max = 4 * nthreads
+        nb_max = 4 * nthreads + 0 * len(SOURCE_KEY)
         bufs = np.empty((nb_max, 2, 4, ny))
         red = np.empty((nb_max, _NRED))
         cell_updates = 0
