@@ -1,0 +1,222 @@
+"""validation.metrics on synthetic shapes whose answers are known in closed form."""
+
+import math
+
+import numpy as np
+import pytest
+
+from validation.metrics import (
+    DepositMetrics, default_edge_threshold, edge_sensitivity, field_metrics, front_rmse,
+    hausdorff, lab_metrics, model_perimeter, perimeter_metrics, polygon_area, polygon_iou,
+    profile_rmse,
+)
+
+ROUND = 1e-12  # [m] round-off allowance for metre-scale coordinates computed in a few flops
+
+
+def circle(r, xc=0.0, yc=0.0, n=720):
+    th = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return np.column_stack([xc + r * np.cos(th), yc + r * np.sin(th)])
+
+
+def square(x0, y0, side=1.0):
+    return np.array([[x0, y0], [x0 + side, y0], [x0 + side, y0 + side], [x0, y0 + side]])
+
+
+def cone_field(dx=0.01, H=0.02, R=0.2, nx=60, ny=50, shift=(0.0, 0.0)):
+    """A cone h = H (1 - r/R) with its apex on a cell centre (plus an optional shift)."""
+    x = (np.arange(nx) + 0.5) * dx - 0.3
+    y = (np.arange(ny) + 0.5) * dx - 0.25
+    xc, yc = x[30] + shift[0], y[25] + shift[1]
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    h = H * np.clip(1.0 - np.hypot(X - xc, Y - yc) / R, 0.0, None)
+    return h, x, y, xc, yc
+
+
+# ----------------------------------------------------------------------- extents
+def test_ellipse_perimeter_metrics():
+    a, b, xc = 0.3, 0.2, 0.1  # semi-axes down/across slope [m], centre down-slope of the axis
+    th = np.linspace(0, 2 * np.pi, 720, endpoint=False)  # includes the four extreme points
+    m = perimeter_metrics(np.column_stack([xc + a * np.cos(th), b * np.sin(th)]))
+    assert abs(m.x_d - (xc + a)) < ROUND
+    assert abs(m.x_up - (a - xc)) < ROUND
+    assert abs(m.x_inf - 2 * a) < ROUND
+    assert abs(m.y_inf - 2 * b) < ROUND
+    assert abs(m.aspect_ratio - b / a) < 1e-12  # ratio of two round-off-exact lengths
+    assert math.isnan(m.h_inf) and math.isnan(m.edge_threshold)  # a perimeter has no depth
+
+
+def test_cone_field_metrics_are_exact_on_the_apex_row():
+    # Along the apex row the cone is linear in x, so interpolating between cell centres
+    # finds the contour exactly; off that row the cone is concave, so its secant crossings
+    # lie inside, and the maximum over rows is the apex row's: the answers are exact.
+    H, R, he = 0.02, 0.2, 0.002
+    h, x, y, xc, yc = cone_field(H=H, R=R)
+    re = R * (1 - he / H)
+    m = field_metrics(h, x, y, he)
+    assert abs(m.x_d - (xc + re)) < ROUND
+    assert abs(m.x_up - (re - xc)) < ROUND
+    assert abs(m.y_inf - 2 * re) < ROUND
+    assert abs(m.aspect_ratio - 1.0) < 1e-12
+    assert m.h_inf == H and m.h_inf_x == xc and m.h_inf_y == yc
+    assert m.edge_threshold == he
+
+
+def test_field_metrics_place_the_edge_within_a_cell():
+    # Shift the cone by a fraction of a cell: the runout must follow with sub-cell accuracy.
+    # Off the apex row the secant error is O(dx^2 / R) ~ 5e-4 m at dx = 1 cm, R = 0.2 m.
+    H, R, he, dx = 0.02, 0.2, 0.002, 0.01
+    re = R * (1 - he / H)
+    for s in (0.13, 0.37, 0.71):
+        h, x, y, xc, yc = cone_field(dx=dx, H=H, R=R, shift=(s * dx, 0.0))
+        m = field_metrics(h, x, y, he)
+        assert abs(m.x_d - (xc + re)) < 0.05 * dx
+        assert abs(m.y_inf - 2 * re) < 0.05 * dx
+
+
+def test_model_perimeter_of_a_cone():
+    H, R, he, dx = 0.02, 0.2, 0.002, 0.01
+    h, x, y, xc, yc = cone_field(dx=dx, H=H, R=R)
+    re = R * (1 - he / H)
+    p = model_perimeter(h, x, y, he)
+    assert np.array_equal(p[0], p[-1])  # closed
+    # the marching-squares outline is the polygon through the grid-line crossings of a
+    # circle: inscribed, so it is inside by at most the sagitta dx^2/(8 re) ~ 7e-5 m
+    # plus the secant error of the cone between centres, both far below a cell
+    assert hausdorff(p, circle(re, xc, yc)) < 0.05 * dx
+    assert abs(abs(polygon_area(p)) - math.pi * re * re) < 0.01 * math.pi * re * re
+    assert polygon_iou(p, circle(re, xc, yc)) > 0.99
+    # the outline has the same extents as field_metrics (same interpolation)
+    fm, pm = field_metrics(h, x, y, he), perimeter_metrics(p)
+    for k in ("x_d", "x_up", "y_inf"):
+        assert abs(getattr(fm, k) - getattr(pm, k)) < 1e-9  # contourpy's round-off
+
+
+def test_largest_contour_is_kept_and_edge_deposits_close():
+    x = (np.arange(40) + 0.5) * 0.01
+    y = (np.arange(30) + 0.5) * 0.01
+    h = np.zeros((40, 30))
+    h[5:20, 5:20] = 1.0      # a big blob
+    h[30:33, 10:12] = 1.0    # a small one
+    p = model_perimeter(h, x, y, 0.5)
+    assert perimeter_metrics(p).x_d < 0.25  # the big blob only (edge at x = 0.20)
+    # field_metrics counts all material: its runout is the small blob's (edge at 0.33)
+    assert abs(field_metrics(h, x, y, 0.5).x_d - 0.33) < ROUND
+    # material on the domain edge: still a closed outline, half a cell past the last centre
+    h2 = np.zeros((40, 30))
+    h2[-5:, :] = 1.0
+    p2 = model_perimeter(h2, x, y, 0.5)
+    assert np.array_equal(p2[0], p2[-1])
+    assert abs(perimeter_metrics(p2).x_d - 0.40) < ROUND
+
+
+def test_no_material_gives_nan():
+    h, x, y, *_ = cone_field()
+    m = field_metrics(h, x, y, 1.0)  # threshold above the peak
+    assert all(math.isnan(v) for k, v in m.as_dict().items() if k != "edge_threshold")
+    assert model_perimeter(h, x, y, 1.0).shape == (0, 2)
+
+
+def test_edge_threshold_monotonicity():
+    h, x, y, *_ = cone_field()
+    ths = [1e-4, 1e-3, 5e-3, 1e-2, 1.5e-2]
+    ms = edge_sensitivity(h, x, y, ths)
+    assert [m.edge_threshold for m in ms] == ths
+    for a, b in zip(ms[:-1], ms[1:]):
+        # a higher edge lies inside a lower one: every extent shrinks strictly (a cone)
+        assert b.x_d < a.x_d and b.x_inf < a.x_inf and b.y_inf < a.y_inf
+        assert b.h_inf == a.h_inf  # the peak does not depend on the edge
+
+
+def test_default_edge_threshold():
+    assert default_edge_threshold(100e-6) == 100e-6  # one grain diameter
+    for bad in (0.0, -1e-4, float("nan")):
+        with pytest.raises(ValueError):
+            default_edge_threshold(bad)
+
+
+def test_lab_metrics_combines_perimeter_and_pins():
+    per = circle(0.1, 0.05)
+    pins = np.array([[0.0, 0.0, 0.01], [0.05, 0.0, 0.03], [0.1, 0.02, np.nan], [0.12, 0.0, 0.002]])
+    m = lab_metrics(per, pins)
+    assert abs(m.x_d - 0.15) < ROUND and abs(m.y_inf - 0.2) < ROUND
+    assert m.h_inf == 0.03 and m.h_inf_x == 0.05 and m.h_inf_y == 0.0
+    only_pins = lab_metrics(pins=pins)
+    assert math.isnan(only_pins.x_d) and only_pins.h_inf == 0.03
+    assert all(math.isnan(v) for v in lab_metrics().as_dict().values())
+    assert isinstance(m, DepositMetrics)
+
+
+# ----------------------------------------------------------------------- agreement
+def test_iou_identical_disjoint_and_overlapping_squares():
+    sq = square(0, 0)
+    assert polygon_iou(sq, sq) == pytest.approx(1.0, abs=1e-15)
+    assert polygon_iou(sq, sq[::-1]) == pytest.approx(1.0, abs=1e-15)  # orientation-free
+    assert polygon_iou(sq, square(2, 0)) == 0.0
+    assert polygon_iou(sq, square(1, 0)) == 0.0  # touching along an edge has no area
+    # offset by (0.5, 0.25): intersection 0.5 * 0.75, union 2 - 0.375; the strip
+    # integration is exact for polygons, so only round-off remains
+    assert abs(polygon_iou(sq, square(0.5, 0.25)) - 0.375 / 1.625) < 1e-14
+
+
+def test_iou_concentric_circles_and_non_convex():
+    # polygons of one shape scaled by 0.7: area ratio exactly 0.49
+    assert abs(polygon_iou(circle(1.0), circle(0.7)) - 0.49) < 1e-12
+    # L-shape (three unit squares) against the unit square in its corner: 1/3
+    L = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], float)
+    assert abs(polygon_iou(L, square(0, 0)) - 1.0 / 3.0) < 1e-14
+    # two unit discs 0.5 apart: lens formula; the 720-gons lose ~1.3e-5 of their area,
+    # which bounds the difference from the smooth-circle value
+    d = 0.5
+    lens = 2 * math.acos(d / 2) - d / 2 * math.sqrt(4 - d * d)
+    assert abs(polygon_iou(circle(1.0), circle(1.0, d)) - lens / (2 * math.pi - lens)) < 5e-5
+
+
+def test_hausdorff():
+    # concentric circles: the radius difference (720-gons: the chord midpoints sit
+    # r (1 - cos(pi/720)) ~ 1e-5 r inside, identically for both, so the difference is exact
+    # up to that scale)
+    assert abs(hausdorff(circle(1.0), circle(0.7)) - 0.3) < 1e-5
+    # a square and its translate by d along x: d
+    assert abs(hausdorff(square(0, 0), square(0.3, 0)) - 0.3) < 1e-12
+    # symmetric: a small square in a corner of a big one is far from the big one's far
+    # corner (distance of (2,2) to the small square's boundary = sqrt(2))
+    big, small = square(0, 0, 2.0), square(0, 0, 1.0)
+    assert abs(hausdorff(small, big) - math.sqrt(2)) < 1e-12
+    assert hausdorff(small, big) == hausdorff(big, small)
+    assert hausdorff(big, big) == 0.0
+
+
+def test_profile_rmse():
+    h, x, y, *_ = cone_field()
+    i = np.array([3, 30, 31, 45, 10])
+    j = np.array([4, 25, 20, 30, 49])
+    pins = np.column_stack([x[i], y[j], h[i, j]])
+    assert profile_rmse(h, x, y, pins) == 0.0  # exact samples at cell centres
+    # a bilinear field is reproduced exactly anywhere by bilinear interpolation
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    f = 0.01 + 0.02 * X - 0.03 * Y + 0.05 * X * Y
+    rng = np.random.default_rng(1)
+    px = rng.uniform(x[0], x[-1], 50)
+    py = rng.uniform(y[0], y[-1], 50)
+    pins = np.column_stack([px, py, 0.01 + 0.02 * px - 0.03 * py + 0.05 * px * py])
+    assert profile_rmse(f, x, y, pins) < 1e-15  # round-off of ~10 flops on 1e-2 values
+    # a uniform offset c of the pins gives RMSE c
+    pins[:, 2] += 0.004
+    assert abs(profile_rmse(f, x, y, pins) - 0.004) < 1e-15
+    with pytest.raises(ValueError):
+        profile_rmse(f, x, y, np.array([[10.0, 0.0, 0.0]]))  # far outside the model grid
+
+
+def test_front_rmse():
+    t = np.linspace(0, 1, 101)
+    model = np.column_stack([t, 0.3 * t - 0.1 * t * t])
+    lab_t = np.array([0.05, 0.25, 0.5, 0.9])
+    lab = np.column_stack([lab_t, 0.3 * lab_t - 0.1 * lab_t ** 2])
+    # linear interpolation of a quadratic: error <= 0.1 * (dt)^2 / 8 = 1.25e-6 m
+    assert front_rmse(model, lab) < 1.3e-6
+    lab[:, 1] += 0.02
+    assert abs(front_rmse(model, lab) - 0.02) < 1.3e-6
+    # after the model's last time the deposit is at rest: its last position holds
+    assert abs(front_rmse(model, np.array([[5.0, model[-1, 1]]]))) == 0.0
+    assert math.isnan(front_rmse(model[:0], lab))

@@ -1,0 +1,254 @@
+"""Exact solutions of the shallow-layer equations used to verify the solver (DESIGN §6, tier 1).
+
+Pure numpy.  Coordinates are one-dimensional and down-slope: ``x`` [m] increases down the
+plane, the dam sits at ``x0`` [m] and holds a reservoir of depth ``h0`` [m] at rest
+upstream of it (``x <= x0``), which extends without limit (an infinite reservoir); ahead
+of the dam the bed is dry.  The dam is removed at ``t = 0``.
+
+* :func:`ritter` — the dry-bed dam break on a horizontal, frictionless plane
+  (Ritter 1892; e.g. Toro 2001, *Shock-capturing methods for free-surface shallow flows*,
+  section 4.3).
+* :func:`mangeney` — the dam break on a plane inclined at ``theta`` with Coulomb friction
+  ``tan(delta)`` (Mangeney, Heinrich & Roche 2000, *Pure Appl. Geophys.* 157, 1081-1096).
+  It is Ritter's solution seen from a frame that accelerates uniformly at
+  ``m = g sin(theta) - g cos(theta) tan(delta)`` (valid while the whole mass moves down-slope,
+  i.e. for ``theta > delta``); with ``theta = delta = 0`` it is Ritter's solution.
+* :func:`block_stop_time` — a uniform layer sliding on a plane with Coulomb friction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Gravitational acceleration used by default [m s^-2].
+G_STANDARD = 9.81
+
+
+def _check_positive(name: str, value: float) -> None:
+    if not (value > 0 and math.isfinite(value)):
+        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+
+
+def mangeney_acceleration(theta: float, delta: float, g: float = G_STANDARD) -> float:
+    """Uniform acceleration of the sliding mass ``m = g sin(theta) - g cos(theta) tan(delta)``.
+
+    Parameters
+    ----------
+    theta : float
+        Slope angle [rad].
+    delta : float
+        Coulomb friction angle [rad]; 0 for a frictionless bed.
+    g : float
+        Gravitational acceleration [m s^-2].
+
+    Returns
+    -------
+    float
+        Acceleration [m s^-2]; positive when ``theta > delta``.
+    """
+    return g * math.sin(theta) - g * math.cos(theta) * math.tan(delta)
+
+
+def mangeney(x, t: float, h0: float, x0: float, theta: float, delta: float,
+             g: float = G_STANDARD) -> tuple[np.ndarray, np.ndarray]:
+    """Dam break on an incline with Coulomb friction (Mangeney et al. 2000).
+
+    With ``c0 = sqrt(g h0 cos(theta))`` and ``m`` from :func:`mangeney_acceleration`:
+
+    * behind the rarefaction, ``x <= x0 + m t^2/2 - c0 t``: ``h = h0``, ``u = m t``;
+    * in it, ``x0 + m t^2/2 - c0 t < x <= x0 + m t^2/2 + 2 c0 t``:
+      ``h = (2 c0 - (x - x0)/t + m t/2)^2 / (9 g cos(theta))`` and
+      ``u = (2/3) ((x - x0)/t + c0 + m t)``;
+    * ahead of the front: dry, ``h = u = 0``.
+
+    Parameters
+    ----------
+    x : array_like
+        Down-slope positions [m].
+    t : float
+        Time since the dam was removed [s]; at ``t = 0`` the initial step is returned.
+    h0 : float
+        Reservoir depth, normal to the plane [m].
+    x0 : float
+        Dam position [m].
+    theta : float
+        Slope angle [rad].
+    delta : float
+        Coulomb friction angle [rad]; the solution assumes ``theta > delta`` (or
+        ``theta = delta = 0``, Ritter's case) so the reservoir keeps sliding.
+    g : float
+        Gravitational acceleration [m s^-2].
+
+    Returns
+    -------
+    h : numpy.ndarray
+        Depth normal to the plane [m].
+    u : numpy.ndarray
+        Depth-averaged down-slope velocity [m s^-1] (0 where dry).
+    """
+    _check_positive("h0", h0)
+    if t < 0:
+        raise ValueError(f"t must be >= 0, got {t!r}")
+    x = np.asarray(x, dtype=float)
+    gp = g * math.cos(theta)
+    c0 = math.sqrt(gp * h0)
+    m = mangeney_acceleration(theta, delta, g)
+    if theta > 0 or delta > 0:
+        if not m > 0:
+            raise ValueError("the Mangeney solution needs theta > delta (the mass must keep sliding)")
+    if t == 0:
+        h = np.where(x <= x0, h0, 0.0)
+        return h, np.zeros_like(x)
+    xi = (x - x0) / t
+    tail = 0.5 * m * t - c0
+    front = 0.5 * m * t + 2.0 * c0
+    fan = (xi > tail) & (xi <= front)
+    h = np.where(xi <= tail, h0, 0.0)
+    u = np.where(xi <= tail, m * t, 0.0)
+    h = np.where(fan, (2.0 * c0 - xi + 0.5 * m * t) ** 2 / (9.0 * gp), h)
+    u = np.where(fan, (2.0 / 3.0) * (xi + c0 + m * t), u)
+    return h, u
+
+
+def mangeney_front(t, h0: float, x0: float, theta: float, delta: float, g: float = G_STANDARD):
+    """Front (down-slope edge) of the Mangeney solution ``x0 + m t^2/2 + 2 c0 t`` [m].
+
+    Parameters
+    ----------
+    t : float or array_like
+        Time [s].
+    h0, x0, theta, delta, g
+        As in :func:`mangeney` ([m], [m], [rad], [rad], [m s^-2]).
+    """
+    t = np.asarray(t, dtype=float)
+    c0 = math.sqrt(g * math.cos(theta) * h0)
+    m = mangeney_acceleration(theta, delta, g)
+    return x0 + 0.5 * m * t * t + 2.0 * c0 * t
+
+
+def mangeney_tail(t, h0: float, x0: float, theta: float, delta: float, g: float = G_STANDARD):
+    """Upstream edge of the Mangeney rarefaction ``x0 + m t^2/2 - c0 t`` [m].
+
+    Parameters
+    ----------
+    t : float or array_like
+        Time [s].
+    h0, x0, theta, delta, g
+        As in :func:`mangeney` ([m], [m], [rad], [rad], [m s^-2]).
+    """
+    t = np.asarray(t, dtype=float)
+    c0 = math.sqrt(g * math.cos(theta) * h0)
+    m = mangeney_acceleration(theta, delta, g)
+    return x0 + 0.5 * m * t * t - c0 * t
+
+
+def mangeney_depth_contour(level: float, t, h0: float, x0: float, theta: float, delta: float,
+                           g: float = G_STANDARD):
+    """Position where the Mangeney rarefaction has depth ``level`` (0 < level <= h0) [m].
+
+    ``x = x0 + (m t/2 + 2 c0 - 3 sqrt(g cos(theta) level)) t``; ``level -> 0`` gives the front,
+    ``level = h0`` the upstream edge.  Used to compare numerical contours with exact ones.
+
+    Parameters
+    ----------
+    level : float
+        Depth [m].
+    t : float or array_like
+        Time [s].
+    h0, x0, theta, delta, g
+        As in :func:`mangeney` ([m], [m], [rad], [rad], [m s^-2]).
+    """
+    if not (0 < level <= h0):
+        raise ValueError(f"level must be in (0, h0], got {level!r}")
+    t = np.asarray(t, dtype=float)
+    gp = g * math.cos(theta)
+    c0 = math.sqrt(gp * h0)
+    m = mangeney_acceleration(theta, delta, g)
+    return x0 + (0.5 * m * t + 2.0 * c0 - 3.0 * math.sqrt(gp * level)) * t
+
+
+def ritter(x, t: float, h0: float, x0: float, g: float = G_STANDARD) -> tuple[np.ndarray, np.ndarray]:
+    """Ritter's dry-bed dam break on a horizontal, frictionless plane.
+
+    With ``c0 = sqrt(g h0)``: ``h = h0, u = 0`` for ``x <= x0 - c0 t``;
+    ``h = (2 c0 - (x - x0)/t)^2 / (9 g)``, ``u = (2/3)((x - x0)/t + c0)`` up to the front
+    ``x0 + 2 c0 t``; dry beyond it.
+
+    Parameters
+    ----------
+    x : array_like
+        Positions [m].
+    t : float
+        Time since the dam was removed [s].
+    h0 : float
+        Reservoir depth [m].
+    x0 : float
+        Dam position [m].
+    g : float
+        Gravitational acceleration [m s^-2].
+
+    Returns
+    -------
+    h : numpy.ndarray
+        Depth [m].
+    u : numpy.ndarray
+        Velocity [m s^-1] (0 where dry).
+    """
+    return mangeney(x, t, h0, x0, 0.0, 0.0, g)
+
+
+def ritter_front(t, h0: float, x0: float, g: float = G_STANDARD):
+    """Front of Ritter's solution ``x0 + 2 sqrt(g h0) t`` [m] (``t`` [s], ``h0``, ``x0`` [m])."""
+    return mangeney_front(t, h0, x0, 0.0, 0.0, g)
+
+
+def ritter_tail(t, h0: float, x0: float, g: float = G_STANDARD):
+    """Upstream edge of Ritter's rarefaction ``x0 - sqrt(g h0) t`` [m] (``t`` [s], ``h0``, ``x0`` [m])."""
+    return mangeney_tail(t, h0, x0, 0.0, 0.0, g)
+
+
+def block_stop_time(u0: float, theta: float, delta: float, g: float = G_STANDARD) -> float:
+    """Time for a uniform layer sliding at speed ``u0`` to stop under Coulomb friction.
+
+    The layer decelerates uniformly at ``g (tan(delta) cos(theta) - sin(theta))`` (down-slope
+    motion on a slope; on a flat plane, ``theta = 0``, in any direction, with ``u0`` the
+    speed), so it stops at ``t = u0 / (g (tan(delta) cos(theta) - sin(theta)))``.
+
+    Parameters
+    ----------
+    u0 : float
+        Initial speed [m s^-1] (down-slope on a slope).
+    theta : float
+        Slope angle [rad].
+    delta : float
+        Friction angle [rad]; must exceed ``theta`` or the layer never stops.
+    g : float
+        Gravitational acceleration [m s^-2].
+
+    Returns
+    -------
+    float
+        Stop time [s].
+    """
+    decel = g * (math.tan(delta) * math.cos(theta) - math.sin(theta))
+    if not decel > 0:
+        raise ValueError("a block stops only when delta > theta")
+    if u0 < 0:
+        raise ValueError(f"u0 is a speed and must be >= 0, got {u0!r}")
+    return u0 / decel
+
+
+def block_velocity(t, u0: float, theta: float, delta: float, g: float = G_STANDARD):
+    """Speed of the sliding block at time ``t`` [m s^-1]: ``max(u0 - a t, 0)``.
+
+    Parameters
+    ----------
+    t : float or array_like
+        Time [s].
+    u0, theta, delta, g
+        As in :func:`block_stop_time` ([m s^-1], [rad], [rad], [m s^-2]).
+    """
+    decel = g * (math.tan(delta) * math.cos(theta) - math.sin(theta))
+    return np.maximum(u0 - decel * np.asarray(t, dtype=float), 0.0)

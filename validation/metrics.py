@@ -1,0 +1,584 @@
+"""Measures of a deposit, shared by model fields and lab records (DESIGN §4).
+
+One set of conventions for everything measured here:
+
+* lengths in metres, origin on the release axis (the centre of the released cylinder),
+  ``x`` down-slope and ``y`` across the slope;
+* ``x_d`` is the largest down-slope runout from the release axis, ``x_up`` the up-slope
+  extent (``-min x``: positive when the deposit reaches up-slope of the axis), and
+  ``x_inf = x_d + x_up`` the down-slope length of the deposit, upslope edge to downslope edge;
+* ``y_inf`` is the cross-slope width (``max y - min y``), ``aspect_ratio = y_inf / x_inf``;
+* ``h_inf`` is the largest depth and ``(h_inf_x, h_inf_y)`` where it is.
+
+A model field is a depth array ``h`` of shape ``(nx, ny)`` with cell-centre coordinates
+``x`` (nx,) and ``y`` (ny,) relative to the release axis (``SimulationResult.h, .x, .y``).
+Its edge is the contour ``h = h_edge``, placed between cell centres by linear
+interpolation; the field is padded with one ring of dry cells, so a deposit touching the
+domain edge still has a closed outline (its edge is then extrapolated at most one cell
+beyond the domain — such a deposit has lost mass and its metrics are lower bounds).
+
+A lab record is a perimeter polygon (n, 2) and/or pin depths (n, 3: x, y, depth), in the
+same frame.  Quantities a record cannot give are NaN (never zero, never a guess).
+
+Pure numpy/scipy/matplotlib (contourpy); units are stripped before these functions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = [
+    "DepositMetrics", "field_metrics", "default_edge_threshold", "edge_sensitivity",
+    "model_perimeter", "perimeter_metrics", "lab_metrics", "polygon_area", "polygon_iou",
+    "hausdorff", "profile_rmse", "front_rmse", "EDGE_GRAINS",
+]
+
+#: Default model edge, in grain diameters (see :func:`default_edge_threshold`).
+EDGE_GRAINS = 1.0
+
+_NAN = float("nan")
+
+
+@dataclass(frozen=True)
+class DepositMetrics:
+    """The measures of one deposit (model or lab), all in metres; NaN where not measurable.
+
+    Attributes
+    ----------
+    x_d : float
+        Maximum down-slope runout from the release axis [m].
+    x_up : float
+        Up-slope extent from the release axis, ``-min(x)`` [m] (positive up-slope).
+    x_inf : float
+        Down-slope length, upslope edge to downslope edge, ``x_d + x_up`` [m].
+    y_inf : float
+        Cross-slope width, ``max(y) - min(y)`` [m].
+    aspect_ratio : float
+        ``y_inf / x_inf`` [-].
+    h_inf : float
+        Maximum deposit depth [m].
+    h_inf_x, h_inf_y : float
+        Position of the maximum depth [m].
+    edge_threshold : float
+        Depth of the contour taken as the edge [m] (NaN for a lab perimeter).
+    """
+
+    x_d: float = _NAN
+    x_up: float = _NAN
+    x_inf: float = _NAN
+    y_inf: float = _NAN
+    aspect_ratio: float = _NAN
+    h_inf: float = _NAN
+    h_inf_x: float = _NAN
+    h_inf_y: float = _NAN
+    edge_threshold: float = _NAN
+
+    def as_dict(self) -> dict:
+        """The metrics as a plain ``{name: float}`` dictionary (metres)."""
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+def _extent_metrics(x_d, x_min, y_min, y_max, h_inf=_NAN, hx=_NAN, hy=_NAN, thr=_NAN):
+    x_up = -x_min
+    x_inf = x_d + x_up
+    y_inf = y_max - y_min
+    aspect = y_inf / x_inf if x_inf > 0 else _NAN
+    return DepositMetrics(float(x_d), float(x_up), float(x_inf), float(y_inf), float(aspect),
+                          float(h_inf), float(hx), float(hy), float(thr))
+
+
+# --------------------------------------------------------------------------- model fields
+def _spacing(a: np.ndarray, other: np.ndarray) -> float:
+    for arr in (a, other):
+        if arr.size >= 2:
+            return float(arr[1] - arr[0])
+    raise ValueError("cannot infer the cell size from one-cell coordinate arrays")
+
+
+def _padded(h, x, y):
+    """Field and coordinates with one ring of dry cells around them."""
+    h = np.asarray(h, dtype=float)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if h.ndim != 2 or h.shape != (x.size, y.size):
+        raise ValueError(f"h must have shape (len(x), len(y)) = {(x.size, y.size)}, got {h.shape}")
+    if not np.all(np.isfinite(h)):
+        raise ValueError("h contains non-finite values")
+    dxs = _spacing(x, y)
+    dys = _spacing(y, x)
+    hp = np.zeros((x.size + 2, y.size + 2))
+    hp[1:-1, 1:-1] = h
+    xp = np.concatenate([[x[0] - dxs], x, [x[-1] + dxs]])
+    yp = np.concatenate([[y[0] - dys], y, [y[-1] + dys]])
+    return hp, xp, yp
+
+
+def _check_threshold(h_edge: float) -> float:
+    h_edge = float(h_edge)
+    if not (h_edge > 0 and math.isfinite(h_edge)):
+        raise ValueError(f"the edge threshold must be a positive depth in metres, got {h_edge!r}")
+    return h_edge
+
+
+def _axis_extent(hp: np.ndarray, c: np.ndarray, h_edge: float) -> tuple[float, float]:
+    """Smallest and largest position along axis 0 where the contour h = h_edge crosses.
+
+    ``hp`` is padded (dry first and last rows), so every wet line has a crossing on both
+    sides; the crossing is interpolated linearly between the two cell centres.
+    """
+    wet = hp >= h_edge
+    cols = np.flatnonzero(wet.any(axis=0))
+    w = wet[:, cols]
+    hc = hp[:, cols]
+    n = hp.shape[0]
+    last = n - 1 - np.argmax(w[::-1], axis=0)  # last wet index in each line
+    first = np.argmax(w, axis=0)               # first wet index
+    k = np.arange(cols.size)
+    hl, hl1 = hc[last, k], hc[last + 1, k]
+    hi_pos = c[last] + (hl - h_edge) / (hl - hl1) * (c[last + 1] - c[last])
+    hf, hf1 = hc[first, k], hc[first - 1, k]
+    lo_pos = c[first] - (hf - h_edge) / (hf - hf1) * (c[first] - c[first - 1])
+    return float(lo_pos.min()), float(hi_pos.max())
+
+
+def field_metrics(h, x, y, h_edge: float) -> DepositMetrics:
+    """Measure a model deposit whose edge is the contour ``h = h_edge``.
+
+    Parameters
+    ----------
+    h : array_like
+        Depth field [m], shape ``(nx, ny)``, ``h[i, j]`` at ``(x[i], y[j])``.
+    x, y : array_like
+        Cell-centre coordinates relative to the release axis [m], uniformly spaced.
+    h_edge : float
+        Edge threshold [m] (see :func:`default_edge_threshold`).
+
+    Returns
+    -------
+    DepositMetrics
+        Extents from the contour (linear interpolation between cell centres, so sub-cell
+        positions; the same extents as the outline of :func:`model_perimeter`, all of the
+        material above ``h_edge`` counted); ``h_inf`` is the largest cell depth and its
+        position the centre of that cell.  All NaN if no cell reaches ``h_edge``.
+    """
+    h_edge = _check_threshold(h_edge)
+    hp, xp, yp = _padded(h, x, y)
+    if not (hp >= h_edge).any():
+        return DepositMetrics(edge_threshold=h_edge)
+    x_lo, x_hi = _axis_extent(hp, xp, h_edge)
+    y_lo, y_hi = _axis_extent(hp.T, yp, h_edge)
+    i, j = np.unravel_index(int(np.argmax(hp)), hp.shape)
+    return _extent_metrics(x_hi, x_lo, y_lo, y_hi, hp[i, j], xp[i], yp[j], h_edge)
+
+
+def default_edge_threshold(grain_diameter: float) -> float:
+    """Default depth of a model deposit's edge: one grain diameter [m].
+
+    A lab observer (or a digitised photograph) puts the edge of a deposit where grains
+    are, i.e. where the layer is about one grain thick; a model layer thinner than one
+    grain is a continuum artefact of the thin tails, and a threshold relative to ``h0``
+    (1e-3 h0 against 1e-2 h0) can move the runout by a third at A = 4.3.  The default is
+    therefore tied to the grain, ``EDGE_GRAINS = 1`` diameter; pass another threshold to
+    :func:`field_metrics` to change it, and use :func:`edge_sensitivity` to show how each
+    metric moves with it.
+
+    Parameters
+    ----------
+    grain_diameter : float
+        Grain diameter d [m].
+
+    Returns
+    -------
+    float
+        Edge threshold [m].
+    """
+    d = float(grain_diameter)
+    if not (d > 0 and math.isfinite(d)):
+        raise ValueError(f"grain diameter must be a positive length in metres, got {grain_diameter!r}")
+    return EDGE_GRAINS * d
+
+
+def edge_sensitivity(h, x, y, thresholds) -> list[DepositMetrics]:
+    """:func:`field_metrics` at each of several edge thresholds [m], in the given order.
+
+    Parameters
+    ----------
+    h : array_like
+        Depth field [m], shape ``(nx, ny)``.
+    x, y : array_like
+        Cell-centre coordinates relative to the release axis [m].
+    thresholds : iterable of float
+        Edge thresholds [m].
+
+    Returns
+    -------
+    list of DepositMetrics
+    """
+    return [field_metrics(h, x, y, t) for t in thresholds]
+
+
+def _close(poly: np.ndarray) -> np.ndarray:
+    if poly.shape[0] and not np.array_equal(poly[0], poly[-1]):
+        poly = np.vstack([poly, poly[:1]])
+    return poly
+
+
+def polygon_area(polygon) -> float:
+    """Signed area of a polygon (shoelace; positive anticlockwise) [m^2].
+
+    Parameters
+    ----------
+    polygon : array_like
+        Vertices (n, 2) [m], closed or not.
+    """
+    p = _as_polygon(polygon)
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * float(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+
+
+def model_perimeter(h, x, y, h_edge: float) -> np.ndarray:
+    """Outline of a model deposit: the largest closed contour ``h = h_edge``.
+
+    Parameters
+    ----------
+    h : array_like
+        Depth field [m], shape ``(nx, ny)``.
+    x, y : array_like
+        Cell-centre coordinates relative to the release axis [m].
+    h_edge : float
+        Edge threshold [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        Closed polygon (n, 2) of (x, y) [m] (first vertex repeated last), the contour of
+        largest enclosed area, from contourpy's marching squares (linear interpolation
+        between cell centres).  Shape (0, 2) if no cell reaches ``h_edge``.
+    """
+    import contourpy
+
+    h_edge = _check_threshold(h_edge)
+    hp, xp, yp = _padded(h, x, y)
+    if not (hp >= h_edge).any():
+        return np.zeros((0, 2))
+    gen = contourpy.contour_generator(x=xp, y=yp, z=hp.T, line_type="Separate")
+    lines = gen.lines(h_edge)
+    best = None
+    best_area = -1.0
+    for line in lines:
+        line = np.asarray(line, dtype=float)
+        if line.shape[0] < 3:
+            continue
+        line = _close(line)
+        area = abs(polygon_area(line))
+        if area > best_area:
+            best, best_area = line, area
+    if best is None:
+        return np.zeros((0, 2))
+    return best
+
+
+# --------------------------------------------------------------------------- lab records
+def _as_polygon(polygon) -> np.ndarray:
+    p = np.asarray(polygon, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 3:
+        raise ValueError(f"a polygon is an (n >= 3, 2) array of x, y [m], got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("polygon contains non-finite coordinates")
+    return _close(p)
+
+
+def perimeter_metrics(polygon) -> DepositMetrics:
+    """Extents of a deposit from its perimeter polygon (origin on the release axis).
+
+    Parameters
+    ----------
+    polygon : array_like
+        Vertices (n, 2) of x, y [m].
+
+    Returns
+    -------
+    DepositMetrics
+        ``x_d``, ``x_up``, ``x_inf``, ``y_inf``, ``aspect_ratio``; depth fields and the edge
+        threshold NaN.
+    """
+    p = _as_polygon(polygon)
+    return _extent_metrics(p[:, 0].max(), p[:, 0].min(), p[:, 1].min(), p[:, 1].max())
+
+
+def _as_pins(pins) -> np.ndarray:
+    a = np.asarray(pins, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"pins are an (n, 3) array of x, y [m], depth [m], got shape {a.shape}")
+    if not np.all(np.isfinite(a[:, :2])):
+        raise ValueError("pin positions must be finite")
+    return a[np.isfinite(a[:, 2])]
+
+
+def lab_metrics(perimeter=None, pins=None) -> DepositMetrics:
+    """Metrics of a lab record: a perimeter polygon and/or pin depths.
+
+    Parameters
+    ----------
+    perimeter : array_like, optional
+        Perimeter polygon (n, 2) of x, y [m].
+    pins : array_like, optional
+        Pin measurements (n, 3): x [m], y [m], depth [m]; rows with a NaN depth are ignored.
+
+    Returns
+    -------
+    DepositMetrics
+        Extents from the perimeter (NaN without one); ``h_inf`` the largest pin depth and
+        its position (NaN without pins).  The edge threshold is NaN (a lab sees grains).
+    """
+    m = perimeter_metrics(perimeter) if perimeter is not None else DepositMetrics()
+    if pins is not None:
+        p = _as_pins(pins)
+        if p.shape[0]:
+            k = int(np.argmax(p[:, 2]))
+            m = DepositMetrics(m.x_d, m.x_up, m.x_inf, m.y_inf, m.aspect_ratio,
+                               float(p[k, 2]), float(p[k, 0]), float(p[k, 1]), _NAN)
+    return m
+
+
+# --------------------------------------------------------------------------- agreement
+def _scan_lengths(p: np.ndarray, ys: np.ndarray) -> list[np.ndarray]:
+    """For each horizontal line y = ys[k], the even-odd inside intervals (m, 2) of polygon p."""
+    x0, y0 = p[:-1, 0], p[:-1, 1]
+    x1, y1 = p[1:, 0], p[1:, 1]
+    out = []
+    chunk = max(1, 2_000_000 // max(x0.size, 1))
+    for s in range(0, ys.size, chunk):
+        yk = ys[s:s + chunk, None]
+        cross = (y0 <= yk) != (y1 <= yk)  # half-open rule: each crossing counted once
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = x0 + (yk - y0) * (x1 - x0) / (y1 - y0)
+        for k in range(yk.shape[0]):
+            xs = np.sort(xc[k, cross[k]])
+            out.append(xs.reshape(-1, 2))
+    return out
+
+
+def _segment_crossing_ys(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """y of every proper crossing between an edge of a and an edge of b."""
+    ys = []
+    ea0, ea1 = a[:-1], a[1:]
+    chunk = max(1, 1_000_000 // max(b.shape[0], 1))
+    eb0, eb1 = b[:-1], b[1:]
+    db = eb1 - eb0
+    for s in range(0, ea0.shape[0], chunk):
+        p0 = ea0[s:s + chunk, None, :]
+        da = ea1[s:s + chunk, None, :] - p0
+        den = da[..., 0] * db[None, :, 1] - da[..., 1] * db[None, :, 0]
+        q = eb0[None, :, :] - p0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (q[..., 0] * db[None, :, 1] - q[..., 1] * db[None, :, 0]) / den
+            tb = (q[..., 0] * da[..., 1] - q[..., 1] * da[..., 0]) / den
+            ok = (den != 0) & (ta > 0) & (ta < 1) & (tb > 0) & (tb < 1)
+            ys.append((p0[..., 1] + ta * da[..., 1])[ok])
+    return np.concatenate(ys) if ys else np.zeros(0)
+
+
+def polygon_iou(a, b, max_strip: float | None = None) -> float:
+    """Area intersection over union of two polygons [-].
+
+    Exact scan-line integration: the plane is cut into horizontal strips at every vertex
+    of either polygon and at every crossing between their edges.  Within such a strip
+    the inside of each polygon along a horizontal line is bounded by a fixed set of edges
+    in a fixed order, so the lengths of the intersection and of the union are linear in
+    y and the midpoint rule integrates them exactly.  The result is therefore exact to
+    round-off for any two simple polygons (convex or not, either orientation).  The
+    even-odd rule defines the inside; for a self-intersecting outline its own crossings
+    are not strip boundaries, so strips are also capped at ``max_strip`` (default 1/2000
+    of the common height), which bounds the error there to a few 1e-7 relative.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Polygons (n, 2) of x, y [m], closed or not.
+    max_strip : float, optional
+        Largest strip height [m].
+
+    Returns
+    -------
+    float
+        IoU in [0, 1]; 1 for identical outlines, 0 for disjoint ones.
+    """
+    pa = _as_polygon(a)
+    pb = _as_polygon(b)
+    events = np.concatenate([pa[:, 1], pb[:, 1], _segment_crossing_ys(pa, pb)])
+    events = np.unique(events)
+    lo, hi = events[0], events[-1]
+    if not hi > lo:
+        return _NAN
+    cap = (hi - lo) / 2000.0 if max_strip is None else float(max_strip)
+    edges = [events[:1]]
+    for e0, e1 in zip(events[:-1], events[1:]):
+        n = max(1, int(math.ceil((e1 - e0) / cap)))
+        edges.append(np.linspace(e0, e1, n + 1)[1:])
+    edges = np.concatenate(edges)
+    mids = 0.5 * (edges[:-1] + edges[1:])
+    widths = np.diff(edges)
+    ia = _scan_lengths(pa, mids)
+    ib = _scan_lengths(pb, mids)
+    inter = np.empty(mids.size)
+    la = np.empty(mids.size)
+    lb = np.empty(mids.size)
+    for k in range(mids.size):
+        A, B = ia[k], ib[k]
+        la[k] = float(np.sum(A[:, 1] - A[:, 0]))
+        lb[k] = float(np.sum(B[:, 1] - B[:, 0]))
+        if A.shape[0] and B.shape[0]:
+            ov = np.minimum(A[:, None, 1], B[None, :, 1]) - np.maximum(A[:, None, 0], B[None, :, 0])
+            inter[k] = float(np.sum(np.clip(ov, 0.0, None)))
+        else:
+            inter[k] = 0.0
+    area_i = float(np.sum(inter * widths))
+    area_u = float(np.sum((la + lb - inter) * widths))
+    if not area_u > 0:
+        return _NAN
+    return area_i / area_u
+
+
+def _densify(p: np.ndarray, spacing: float) -> np.ndarray:
+    seg = np.diff(p, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    n = np.maximum(1, np.ceil(length / spacing).astype(int))
+    pts = [p[k] + seg[k] * (np.arange(n[k])[:, None] / n[k]) for k in range(seg.shape[0])]
+    return np.vstack(pts + [p[-1:]])
+
+
+def _point_segment_distance(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Distance of each point to the closest edge of a closed polygon [m]."""
+    sx, sy = poly[:-1, 0], poly[:-1, 1]
+    dx, dy = poly[1:, 0] - sx, poly[1:, 1] - sy
+    dd = dx * dx + dy * dy
+    inv = np.where(dd > 0, 1.0 / np.where(dd > 0, dd, 1.0), 0.0)
+    out = np.empty(pts.shape[0])
+    chunk = max(1, 4_000_000 // max(sx.size, 1))
+    for s in range(0, pts.shape[0], chunk):
+        qx = pts[s:s + chunk, 0, None] - sx
+        qy = pts[s:s + chunk, 1, None] - sy
+        t = np.clip((qx * dx + qy * dy) * inv, 0.0, 1.0)
+        qx -= t * dx
+        qy -= t * dy
+        out[s:s + chunk] = np.sqrt(np.min(qx * qx + qy * qy, axis=1))
+    return out
+
+
+def hausdorff(a, b, spacing: float | None = None) -> float:
+    """Symmetric Hausdorff distance between two polygon boundaries [m].
+
+    Each boundary is densified to points at most ``spacing`` apart and the exact
+    point-to-segment distance to the other boundary is taken; since that distance is
+    1-Lipschitz along a boundary, the result is low by at most ``spacing / 2``.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Polygons (n, 2) of x, y [m].
+    spacing : float, optional
+        Densification step [m]; default 1/2000 of the larger perimeter length
+        (so the error is below 1/4000 of it).
+
+    Returns
+    -------
+    float
+        ``max(sup_{p in da} d(p, db), sup_{q in db} d(q, da))`` [m].
+    """
+    pa = _as_polygon(a)
+    pb = _as_polygon(b)
+    if spacing is None:
+        per = max(float(np.sum(np.hypot(*np.diff(p, axis=0).T))) for p in (pa, pb))
+        spacing = per / 2000.0
+    if not spacing > 0:
+        raise ValueError("spacing must be positive")
+    da = _point_segment_distance(_densify(pa, spacing), pb).max()
+    db = _point_segment_distance(_densify(pb, spacing), pa).max()
+    return float(max(da, db))
+
+
+def profile_rmse(h, x, y, pins) -> float:
+    """RMSE of model depth at the pin positions [m].
+
+    The model field is interpolated bilinearly between cell centres at each pin.  Pins
+    within half a cell outside the outermost centres take the value at the boundary
+    (the domain edge); pins farther outside the model grid are an error.
+
+    Parameters
+    ----------
+    h : array_like
+        Model depth [m], shape ``(nx, ny)``.
+    x, y : array_like
+        Cell-centre coordinates relative to the release axis [m] (increasing).
+    pins : array_like
+        (n, 3): pin x [m], y [m], measured depth [m]; rows with NaN depth are ignored.
+
+    Returns
+    -------
+    float
+        ``sqrt(mean((h_model - depth)^2))`` [m]; NaN if there is no usable pin.
+    """
+    from scipy.interpolate import RegularGridInterpolator
+
+    h = np.asarray(h, dtype=float)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if h.shape != (x.size, y.size):
+        raise ValueError(f"h must have shape {(x.size, y.size)}, got {h.shape}")
+    p = _as_pins(pins)
+    if p.shape[0] == 0:
+        return _NAN
+    px, py = p[:, 0].copy(), p[:, 1].copy()
+    for c, arr in ((px, x), (py, y)):
+        half = 0.5 * _spacing(arr, y if arr is x else x)
+        if np.any(c < arr[0] - half) or np.any(c > arr[-1] + half):
+            raise ValueError("a pin lies outside the model domain")
+        np.clip(c, arr[0], arr[-1], out=c)
+    if x.size == 1 or y.size == 1:  # degenerate axis: interpolate along the other only
+        if x.size == 1 and y.size == 1:
+            hm = np.full(px.shape, h[0, 0])
+        elif x.size == 1:
+            hm = np.interp(py, y, h[0])
+        else:
+            hm = np.interp(px, x, h[:, 0])
+    else:
+        interp = RegularGridInterpolator((x, y), h, method="linear")
+        hm = interp(np.column_stack([px, py]))
+    return float(np.sqrt(np.mean((hm - p[:, 2]) ** 2)))
+
+
+def front_rmse(model_front, lab_front) -> float:
+    """RMSE of the front position over the lab's times [m].
+
+    Parameters
+    ----------
+    model_front : array_like
+        (n, 2): time [s], front position from the release axis [m]
+        (``SimulationResult.front``); NaN positions (no front found) are dropped.
+    lab_front : array_like
+        (m, 2): time [s], measured front position from the release axis [m].
+
+    Returns
+    -------
+    float
+        ``sqrt(mean((x_model(t_k) - x_lab(t_k))^2))`` [m], the model interpolated linearly at
+        the lab times.  After the model's last time its front is held at its last
+        position (the deposit is at rest); lab times before the model's first record take
+        the first recorded position.  NaN if either series is empty.
+    """
+    mf = np.asarray(model_front, dtype=float)
+    lf = np.asarray(lab_front, dtype=float)
+    if mf.ndim != 2 or mf.shape[1] != 2 or lf.ndim != 2 or lf.shape[1] != 2:
+        raise ValueError("front series are (n, 2) arrays of time [s], position [m]")
+    mf = mf[np.all(np.isfinite(mf), axis=1)]
+    lf = lf[np.all(np.isfinite(lf), axis=1)]
+    if mf.shape[0] == 0 or lf.shape[0] == 0:
+        return _NAN
+    order = np.argsort(mf[:, 0], kind="stable")
+    mf = mf[order]
+    xm = np.interp(lf[:, 0], mf[:, 0], mf[:, 1])
+    return float(np.sqrt(np.mean((xm - lf[:, 1]) ** 2)))
