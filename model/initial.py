@@ -103,11 +103,20 @@ def disc_cell_fractions(xc: float, yc: float, radius: float, dx: float, nx: int,
 
 
 def _box_fractions(rel: Box, dx: float, nx: int, ny: int) -> np.ndarray:
-    xe = np.arange(nx + 1) * dx
-    ye = np.arange(ny + 1) * dx
-    fx = np.clip(np.minimum(xe[1:], rel.x1) - np.maximum(xe[:-1], rel.x0), 0.0, None) / dx
-    fy = np.clip(np.minimum(ye[1:], rel.y1) - np.maximum(ye[:-1], rel.y0), 0.0, None) / dx
-    return fx[:, None] * fy[None, :]
+    """Covered fraction of each cell by an axis-aligned box, computed in cell units.
+
+    Edges are integers in cell units, so a box aligned with the grid covers its cells by
+    exactly 1 (fractions within 1e-12 of 0 or 1 are snapped: they are round-off of x/dx).
+    """
+
+    def overlap(lo: float, hi: float, n: int) -> np.ndarray:
+        e = np.arange(n + 1, dtype=float)
+        f = np.clip(np.minimum(e[1:], hi / dx) - np.maximum(e[:-1], lo / dx), 0.0, 1.0)
+        f[f < 1e-12] = 0.0
+        f[f > 1.0 - 1e-12] = 1.0
+        return f
+
+    return overlap(rel.x0, rel.x1, nx)[:, None] * overlap(rel.y0, rel.y1, ny)[None, :]
 
 
 def _cone_depth(rel: Cone, dx: float, nx: int, ny: int, sub: int = 4) -> np.ndarray:

@@ -26,6 +26,10 @@ FAILED = "failed"
 MAX_STEPS = "max_steps"
 STATUSES = (ARRESTED, TIME_LIMIT, OUTFLOW, FAILED, MAX_STEPS)
 
+#: Shape factors apply where the layer is deeper than this fraction of the release height
+#: (plug flow, Gamma = 1, at the thin front; see model.kernels.stepper.face).
+THIN_FRACTION = 1e-2
+
 _DESCRIPTIONS = {
     ARRESTED: "arrested: every cell at rest and no depth changed in the last step",
     TIME_LIMIT: "not arrested: the scene's time limit was reached",
@@ -162,6 +166,9 @@ def kernel_parameters(scene: Scene) -> np.ndarray:
     p[ks.P_HDRY] = scene.h_dry
     p[ks.P_G1], p[ks.P_G2], p[ks.P_G3] = scene.gamma
     p[ks.P_CFL] = scene.cfl
+    p[ks.P_HTHIN] = THIN_FRACTION * scene.h_ref
+    # outflow that stops a run: more than round-off of the released volume
+    p[ks.P_OUT_TOL] = 1e-13 * scene.h_ref * scene.dx * scene.dx
     return p
 
 

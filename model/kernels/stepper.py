@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from .riemann import face_flux, physical_flux
+from .riemann import face_flux
 
 # Friction kinds (compile-time constants).
 FRICTIONLESS, COULOMB, MU_I = 0, 1, 2
@@ -52,8 +52,9 @@ _IMIN, _IMAX, _JMIN, _JMAX, _AMAX, _MOVING, _CHANGED, _BAD_I, _BAD_J, _OUT, _SMA
 _NRED = 11
 
 #: Index of the parameter vector (floats passed to the kernels).
-P_DX, P_GP, P_GSIN, P_TAN, P_MU, P_MU2, P_I0, P_D, P_HDRY, P_G1, P_G2, P_G3, P_CFL = range(13)
-N_PARAMS = 13
+(P_DX, P_GP, P_GSIN, P_TAN, P_MU, P_MU2, P_I0, P_D, P_HDRY, P_G1, P_G2, P_G3, P_CFL,
+ P_HTHIN, P_OUT_TOL) = range(15)
+N_PARAMS = 15
 
 #: The largest Courant number (on face signal speeds) the unsplit update allows.
 CFL_LIMIT = 0.5
@@ -61,8 +62,8 @@ CFL_LIMIT = 0.5
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def face(hL, mnL, mtL, hR, mnR, mtR, gp, gam_n, gam_t, drive, mus, inv_dx, hdry, HOLD, GAM,
-         HLLC):
+def face(hL, mnL, mtL, hR, mnR, mtR, gp, gam_n, gam_t, drive, mus, inv_dx, hdry, hthin, HOLD,
+         GAM, HLLC):
     """Flux through an interior face: (F_h, F_n seen by L, F_n seen by R, F_t, speed).
 
     A face between two cells below the dry threshold is closed (they keep their mass).
@@ -86,44 +87,38 @@ def face(hL, mnL, mtL, hR, mnR, mtR, gp, gam_n, gam_t, drive, mus, inv_dx, hdry,
         unR = mnR / hR
         utR = mtR / hR
     if GAM:
-        fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, gam_n, gam_t, HLLC)
+        if hL < hthin or hR < hthin:
+            # Shape factors act only where the layer is thick: at a thin front the
+            # upwind momentum flux gam h u^2 would hand each newly wetted cell gam times
+            # the velocity of the one behind it (a runaway); plug flow (gam = 1) at the tip
+            # is also what Hogg & Pritchard (2004) argue the front condition needs.
+            fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, 1.0, 1.0, HLLC)
+        else:
+            fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, gam_n, gam_t, HLLC)
     else:
         fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, 1.0, 1.0, HLLC)
     return fh, fn, fn, ft, s
 
 @njit(cache=True, inline="always", error_model="numpy")
-def boundary(h, mn, mt, gp, gam_n, gam_t, GAM):
-    """Transmissive boundary face (ghost = the boundary cell): the physical flux."""
-    if h <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0
-    un = mn / h
-    ut = mt / h
-    if GAM:
-        fh, fn, ft = physical_flux(h, un, ut, gp, gam_n, gam_t)
-    else:
-        fh, fn, ft = physical_flux(h, un, ut, gp, 1.0, 1.0)
-    return fh, fn, fn, ft, 0.0
-
-@njit(cache=True, inline="always", error_model="numpy")
 def xface(h, hu, hv, i, j, nx, p, SLOPE, HOLD, GAM, HLLC):
     """Flux through the x-face between rows i-1 and i (0 <= i <= nx)."""
     drive = p[P_TAN] if SLOPE else 0.0
-    if i == 0:
-        return boundary(h[0, j], hu[0, j], hv[0, j], p[P_GP], p[P_G1], p[P_G2], GAM)
-    if i == nx:
-        return boundary(h[nx - 1, j], hu[nx - 1, j], hv[nx - 1, j], p[P_GP], p[P_G1], p[P_G2], GAM)
-    return face(h[i - 1, j], hu[i - 1, j], hv[i - 1, j], h[i, j], hu[i, j], hv[i, j],
-                p[P_GP], p[P_G1], p[P_G2], drive, p[P_MU], 1.0 / p[P_DX], p[P_HDRY], HOLD, GAM, HLLC)
+    # transmissive boundaries: the ghost cell copies the boundary cell, and the flux goes
+    # through the same solver as inside, so a uniform state stays uniform bit for bit
+    il = i - 1 if i > 0 else 0
+    ir = i if i < nx else nx - 1
+    return face(h[il, j], hu[il, j], hv[il, j], h[ir, j], hu[ir, j], hv[ir, j],
+                p[P_GP], p[P_G1], p[P_G2], drive, p[P_MU], 1.0 / p[P_DX], p[P_HDRY], p[P_HTHIN],
+                HOLD, GAM, HLLC)
 
 @njit(cache=True, inline="always", error_model="numpy")
 def yface(h, hu, hv, i, j, ny, p, HOLD, GAM, HLLC):
     """Flux through the y-face between columns j-1 and j (0 <= j <= ny), in the y frame."""
-    if j == 0:
-        return boundary(h[i, 0], hv[i, 0], hu[i, 0], p[P_GP], p[P_G3], p[P_G2], GAM)
-    if j == ny:
-        return boundary(h[i, ny - 1], hv[i, ny - 1], hu[i, ny - 1], p[P_GP], p[P_G3], p[P_G2], GAM)
-    return face(h[i, j - 1], hv[i, j - 1], hu[i, j - 1], h[i, j], hv[i, j], hu[i, j],
-                p[P_GP], p[P_G3], p[P_G2], 0.0, p[P_MU], 1.0 / p[P_DX], p[P_HDRY], HOLD, GAM, HLLC)
+    jl = j - 1 if j > 0 else 0
+    jr = j if j < ny else ny - 1
+    return face(h[i, jl], hv[i, jl], hu[i, jl], h[i, jr], hv[i, jr], hu[i, jr],
+                p[P_GP], p[P_G3], p[P_G2], 0.0, p[P_MU], 1.0 / p[P_DX], p[P_HDRY], p[P_HTHIN],
+                HOLD, GAM, HLLC)
 
 @njit(cache=True, inline="always", error_model="numpy")
 def cell_speed(h, mx, my, p, GAM):
@@ -449,7 +444,7 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
             if stop_on_arrest and not moving and not changed:
                 code = RUN_ARRESTED
                 break
-            if stop_on_outflow and out > 0.0:
+            if stop_on_outflow and out > p[P_OUT_TOL]:
                 code = RUN_OUTFLOW
                 break
         return (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow,

@@ -374,12 +374,8 @@ def test_y_invariant_2d_equals_1d(case):
     assert not one.hv.any()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "solver bug: a y-invariant dam break across the full width (ny = 8) ends with status "
-    "'outflow' at t ~ 0.02 s because round-off hv (~1e-17, from HLL F(q,q) != f(q) "
-    "bitwise at the interior y-faces) sends ~1e-20 m^3 through the side boundaries and "
-    "stop_on_outflow triggers on any out > 0, although the net budget is an inflow"))
 def test_y_invariant_run_is_not_stopped_by_roundoff():
+    """Boundary faces use the interior solver (ghost = cell): no round-off hv, no false outflow."""
     res, _ = dam_break(2e-3, 1.2, 0.5, 0.1, 0.25, ny=8)  # default stop_on_outflow=True
     # the front (at 1.0 m by t = 0.25 s) never reaches the end of the 1.2 m domain
     assert res.status == "time_limit"

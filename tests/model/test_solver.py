@@ -1,0 +1,110 @@
+"""Solver behaviour: statuses, budgets, the active window, specialisation, refusals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from model import Box, Coulomb, Cylinder, Frictionless, MuI, Outputs, Scene, paper_scene, simulate
+from model.initial import initial_state
+from model.solver import kernel_flags
+
+COARSE = dict(dx=0.01, nx=120, ny=60)  # a 1.2 m x 0.6 m plane of 1 cm cells
+
+
+def _paper(slope_deg, friction, **kw):
+    opts = {**COARSE, "release_x": 0.3, **kw}
+    return paper_scene(0.0455, math.radians(slope_deg), friction, **opts)
+
+
+def test_release_volume_is_exact():
+    """Area-weighted cells: the released volume is pi r0^2 h0 to round-off."""
+    sc = paper_scene(0.0455, 0.0, Coulomb(0.5), r0=0.0503, release_x=0.50037)
+    h, _, _ = initial_state(sc)
+    exact = math.pi * 0.0503**2 * 0.0455
+    assert abs(h.sum() * sc.dx**2 / exact - 1) < 1e-12  # round-off of ~1e3 cell fractions
+
+
+def test_paper_case_arrests_and_conserves_mass():
+    res = simulate(_paper(10, Coulomb(math.radians(30))))
+    assert res.status == "arrested"
+    assert 0.05 < res.arrest_time < 2.0  # a 5 cm column stops within a second or so
+    assert abs(res.mass_relative_error) < 1e-12
+    assert res.volume_outflow == 0.0 and not res.edge_contact
+
+
+@pytest.mark.parametrize("slope_deg,delta_deg", [(30.0, 30.0), (32.0, 30.0)])
+def test_slope_at_or_above_the_friction_angle_never_arrests(slope_deg, delta_deg):
+    """theta >= delta: the mass keeps going until it leaves the domain (or time runs out)."""
+    res = simulate(_paper(slope_deg, Coulomb(math.radians(delta_deg)), t_max=20.0))
+    assert res.status == "outflow"
+    assert res.volume_outflow > 0.0
+    assert abs(res.mass_relative_error) < 1e-12  # the lost mass is accounted for
+    assert res.time < 20.0
+
+
+def test_time_limit_status():
+    res = simulate(_paper(30, Coulomb(math.radians(30)), t_max=0.05))
+    assert res.status == "time_limit" and res.time == pytest.approx(0.05)
+    assert res.arrest_time is None
+
+
+def test_nan_input_fails_with_step_and_cell():
+    sc = _paper(0, Coulomb(0.5))
+    h, hu, hv = initial_state(sc)
+    hu[30, 30] = np.nan  # a wet cell (the column sits on i = 30)
+    res = simulate(sc, initial=(h, hu, hv))
+    assert res.status == "failed"
+    assert res.failure["step"] == 1
+    assert (res.failure["i"], res.failure["j"]) in {(29, 30), (30, 30), (31, 30), (30, 29), (30, 31)}
+    assert "step 1" in res.reason and "cell" in res.reason
+
+
+def test_cfl_above_the_scheme_limit_is_refused():
+    with pytest.raises(ValueError, match="cfl"):
+        _paper(0, Coulomb(0.5), cfl=0.6)
+
+
+def test_active_window_gives_the_same_answer_as_stepping_everything():
+    sc = _paper(10, MuI(math.radians(24), math.radians(30)))
+    a = simulate(sc)
+    b = simulate(sc.with_(active_window=False))
+    assert a.status == b.status == "arrested"
+    np.testing.assert_array_equal(a.h, b.h)
+    np.testing.assert_array_equal(a.hu, b.hu)
+    assert a.steps == b.steps
+    assert a.cell_updates < 0.5 * b.cell_updates  # the window skips most of the plane
+
+
+def test_kernel_is_specialised_on_the_effects_called_for():
+    assert kernel_flags(_paper(0, Frictionless())) == (0, False, False, True)
+    assert kernel_flags(_paper(10, Coulomb(0.5))) == (1, True, False, True)
+    assert kernel_flags(_paper(10, MuI(0.4, 0.5), gamma=(1.25, 1.25, 1.25), scheme="hll")) \
+        == (2, True, True, False)
+
+
+def test_front_series_only_when_asked():
+    sc = _paper(10, Coulomb(math.radians(30)))
+    assert simulate(sc).front is None
+    res = simulate(sc.with_(outputs=Outputs(front=True, front_threshold=1e-3)))
+    t, x = res.front[:, 0], res.front[:, 1]
+    assert len(t) == res.steps and np.all(np.diff(t) > 0)
+    assert x[0] == pytest.approx(0.05, abs=0.021)  # starts at the column edge (within 2 cells)
+    assert x[-1] > 0.1  # the front ran out down-slope
+
+
+def test_shape_factors_run_and_conserve_mass():
+    res = simulate(_paper(0, Coulomb(math.radians(30)), gamma=(1.25, 1.25, 1.25)))
+    assert res.status == "arrested" and abs(res.mass_relative_error) < 1e-12
+    np.testing.assert_array_equal(res.h, res.h[:, ::-1])
+
+
+def test_several_columns_collide_cleanly():
+    rel = (Cylinder(0.4, 0.3, 0.05, 0.04), Cylinder(0.55, 0.3, 0.05, 0.04),
+           Box(0.2, 0.25, 0.1, 0.5, 0.01))
+    res = simulate(Scene(**COARSE, slope=math.radians(5), friction=Coulomb(math.radians(28)),
+                         releases=rel))
+    assert res.status == "arrested" and (res.h >= 0).all()
+    assert abs(res.mass_relative_error) < 1e-12
