@@ -1,0 +1,284 @@
+"""Figures of the validation report (matplotlib, rendered with Agg).
+
+Every plot function takes the arrays or result dictionaries to draw and an ``ax=``, and
+returns the axes.  Nothing here simulates or computes a metric: the harness did that.  The
+style is applied inside :func:`style` (a context manager), never globally; figures are
+plain :class:`matplotlib.figure.Figure` objects (no pyplot state, no backend switch).
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import io
+import math
+
+import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+
+_STYLE = {
+    "figure.dpi": 100, "savefig.dpi": 100, "font.size": 9, "axes.titlesize": 9,
+    "axes.labelsize": 9, "legend.fontsize": 7, "axes.grid": True, "grid.alpha": 0.3,
+    "lines.linewidth": 1.2,
+}
+
+
+@contextlib.contextmanager
+def style():
+    """The report's matplotlib style, for the duration of a ``with`` block."""
+    with matplotlib.rc_context(_STYLE):
+        yield
+
+
+def _ax(ax, figsize=(5.0, 3.6)):
+    if ax is None:
+        ax = Figure(figsize=figsize).add_subplot()
+    return ax
+
+
+def deposit_contours(h, x, y, *, levels=None, perimeter=None, model_outline=None, ax=None,
+                     title=""):
+    """Deposit depth contours with the measured perimeter over them (Figs. 8/11/16 style).
+
+    Parameters
+    ----------
+    h : numpy.ndarray
+        Model depth (nx, ny) [m].
+    x, y : numpy.ndarray
+        Cell-centre coordinates from the release axis [m].
+    levels : sequence of float, optional
+        Contour depths [m] (default every 5 mm up to the maximum).
+    perimeter : numpy.ndarray, optional
+        Measured perimeter (n, 2) [m].
+    model_outline : numpy.ndarray, optional
+        The model edge contour (n, 2) [m] at the edge threshold.
+    """
+    ax = _ax(ax)
+    h = np.asarray(h)
+    hmax = float(h.max()) if h.size else 0.0
+    if levels is None:
+        step = 5e-3 if hmax > 0.01 else max(hmax / 5, 1e-4)
+        levels = np.arange(step, hmax + step / 2, step) if hmax > 0 else []
+    wet = np.nonzero(h.max(axis=1) > 0)[0], np.nonzero(h.max(axis=0) > 0)[0]
+    if len(levels):
+        cs = ax.contour(x * 100, y * 100, h.T * 1000, levels=np.asarray(levels) * 1000,
+                        cmap="viridis", linewidths=0.8)
+        ax.clabel(cs, fmt="%g", fontsize=6)
+    if model_outline is not None and len(model_outline):
+        ax.plot(model_outline[:, 0] * 100, model_outline[:, 1] * 100, color="0.3", lw=0.8,
+                ls="--", label="model edge")
+    if perimeter is not None and len(perimeter):
+        p = np.asarray(perimeter)
+        ax.plot(p[:, 0] * 100, p[:, 1] * 100, color="crimson", lw=1.5, label="measured perimeter")
+    if wet[0].size and wet[1].size:
+        xs = x[wet[0]] * 100
+        ys = y[wet[1]] * 100
+        pad = 5
+        ax.set_xlim(xs.min() - pad, xs.max() + pad)
+        ax.set_ylim(ys.min() - pad, ys.max() + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x down-slope [cm]")
+    ax.set_ylabel("y across [cm]")
+    if title:
+        ax.set_title(title)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper right")
+    return ax
+
+
+def centreline_profile(x, profiles, *, pins=None, ax=None, title=""):
+    """Centre-line depth profiles of several runs against the pin depths.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Down-slope coordinates [m].
+    profiles : list of (label, numpy.ndarray)
+        Depth along y = 0 [m] per run.
+    pins : numpy.ndarray, optional
+        (n, 3) x, y, depth [m] of the pins.
+    """
+    ax = _ax(ax)
+    xmin, xmax = math.inf, -math.inf
+    for label, prof in profiles:
+        prof = np.asarray(prof)
+        ax.plot(x * 100, prof * 1000, label=label)
+        wet = np.nonzero(prof > 0)[0]
+        if wet.size:
+            xmin, xmax = min(xmin, x[wet[0]]), max(xmax, x[wet[-1]])
+    if pins is not None and len(pins):
+        p = np.asarray(pins)
+        ax.plot(p[:, 0] * 100, p[:, 2] * 1000, "s", mfc="none", color="k", ms=4, label="pins")
+        xmin, xmax = min(xmin, p[:, 0].min()), max(xmax, p[:, 0].max())
+    if math.isfinite(xmin):
+        ax.set_xlim(xmin * 100 - 3, xmax * 100 + 3)
+    ax.set_xlabel("x down-slope [cm]")
+    ax.set_ylabel("depth [mm]")
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="upper right")
+    return ax
+
+
+def front_series(fronts, *, lab=None, ax=None, title=""):
+    """Front position against time (Fig. 14).
+
+    Parameters
+    ----------
+    fronts : list of (label, numpy.ndarray)
+        Model (n, 2) time [s], front position [m].
+    lab : numpy.ndarray, optional
+        Measured (m, 2) time [s], front position [m].
+    """
+    ax = _ax(ax)
+    for label, f in fronts:
+        f = np.asarray(f)
+        if f.size:
+            ax.plot(f[:, 0], f[:, 1] * 100, label=label)
+    if lab is not None and len(lab):
+        lab = np.asarray(lab)
+        ax.plot(lab[:, 0], lab[:, 1] * 100, "s", mfc="none", color="k", ms=4, label="measured")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("front position [cm]")
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="lower right")
+    return ax
+
+
+def runout_vs_mass(points, *, ax=None, title="x_d against M (Fig. 12)"):
+    """x_d against M per slope (Fig. 12).
+
+    Parameters
+    ----------
+    points : list of dict
+        Each ``{"slope_deg", "mass", "x_d", "source"}`` with ``source`` "model: <label>" or
+        "lab"; ``x_d`` [m], ``mass`` [kg].
+    """
+    ax = _ax(ax)
+    slopes = sorted({round(p["slope_deg"], 3) for p in points})
+    colors = matplotlib.colormaps["plasma"](np.linspace(0.05, 0.85, max(len(slopes), 1)))
+    for color, th in zip(colors, slopes):
+        for src, marker, ls in (("model", "o", "-"), ("lab", "s", "none")):
+            pts = sorted((p["mass"], p["x_d"]) for p in points
+                         if round(p["slope_deg"], 3) == th and p["source"].startswith(src)
+                         and p["x_d"] is not None and math.isfinite(p["x_d"]))
+            if pts:
+                m, xd = zip(*pts)
+                ax.plot(m, np.asarray(xd) * 100, marker=marker, ls=ls, color=color,
+                        mfc=color if src == "model" else "none",
+                        label=f"{src} {th:g} deg")
+    ax.set_xlabel("M [kg]")
+    ax.set_ylabel("x_d [cm]")
+    ax.set_title(title)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(ncol=2)
+    return ax
+
+
+def aspect_vs_slope(points, *, ax=None, title="y_inf/x_inf against slope (Fig. 13)"):
+    """y∞/x∞ against θ (Fig. 13).
+
+    Parameters
+    ----------
+    points : list of dict
+        Each ``{"slope_deg", "mass", "aspect_ratio", "source"}``.
+    """
+    ax = _ax(ax)
+    masses = sorted({p["mass"] for p in points})
+    colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.9, max(len(masses), 1)))
+    for color, M in zip(colors, masses):
+        for src, marker in (("model", "o"), ("lab", "s")):
+            pts = sorted((p["slope_deg"], p["aspect_ratio"]) for p in points
+                         if p["mass"] == M and p["source"].startswith(src)
+                         and p["aspect_ratio"] is not None and math.isfinite(p["aspect_ratio"]))
+            if pts:
+                th, a = zip(*pts)
+                ax.plot(th, a, marker=marker, ls="-" if src == "model" else "none", color=color,
+                        mfc=color if src == "model" else "none", label=f"{src} M={M:g} kg")
+    ax.set_xlabel("slope [deg]")
+    ax.set_ylabel("y_inf / x_inf")
+    ax.set_title(title)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(ncol=2)
+    return ax
+
+
+def error_heatmap(matrix, row_labels, col_labels, *, ax=None,
+                  title="|error| / tolerance (>1 fails)"):
+    """Heat map of an error measure over cases (rows) x parameter sets (columns).
+
+    Parameters
+    ----------
+    matrix : numpy.ndarray
+        (n_rows, n_cols); NaN where not compared.
+    row_labels, col_labels : list of str
+    """
+    m = np.asarray(matrix, dtype=float)
+    ax = _ax(ax, figsize=(max(4.0, 0.45 * len(col_labels) + 2), max(2.5, 0.3 * len(row_labels) + 1.5)))
+    if m.size == 0 or not np.isfinite(m).any():
+        ax.text(0.5, 0.5, "no measured comparisons", ha="center", va="center",
+                transform=ax.transAxes)
+        ax.set_axis_off()
+        ax.set_title(title)
+        return ax
+    im = ax.imshow(np.ma.masked_invalid(m), cmap="RdYlGn_r", vmin=0, vmax=2, aspect="auto")
+    ax.set_xticks(range(len(col_labels)))
+    ax.set_xticklabels(col_labels, rotation=60, ha="right", fontsize=6)
+    ax.set_yticks(range(len(row_labels)))
+    ax.set_yticklabels(row_labels, fontsize=6)
+    ax.grid(False)
+    ax.figure.colorbar(im, ax=ax, shrink=0.8)
+    ax.set_title(title)
+    return ax
+
+
+def scaling_plot(xs, ys, *, labels=None, fit=None, ax=None, xlabel="", ylabel="", title=""):
+    """Log-log scatter of a Section V scaling with its fitted power law.
+
+    Parameters
+    ----------
+    xs, ys : sequence of float
+    labels : sequence of str, optional
+        Group of each point (one marker colour per group).
+    fit : dict, optional
+        ``{"exponent", "prefactor"}``.
+    """
+    ax = _ax(ax)
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    groups = sorted(set(labels)) if labels is not None else [None]
+    for g in groups:
+        sel = np.ones(xs.size, bool) if g is None else np.array([l == g for l in labels])
+        ax.loglog(xs[sel], ys[sel], "o", label=g)
+    if fit and fit.get("exponent") is not None and math.isfinite(fit.get("exponent", math.nan)):
+        ok = np.isfinite(xs) & (xs > 0)
+        if ok.any():
+            xx = np.geomspace(xs[ok].min(), xs[ok].max(), 20)
+            ax.loglog(xx, fit["prefactor"] * xx ** fit["exponent"], "k--",
+                      label=f"fit: exponent {fit['exponent']:.2f} (paper 1)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend()
+    return ax
+
+
+def to_png_base64(fig) -> str:
+    """A figure as base64 PNG text."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", bbox_inches="tight")
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def new_figure(ncols=1, figsize=None):
+    """A figure and its axes (use inside :func:`style`)."""
+    fig = Figure(figsize=figsize or (5.0 * ncols, 3.6))
+    axes = fig.subplots(1, ncols)
+    return fig, axes
+
+
+__all__ = ["style", "deposit_contours", "centreline_profile", "front_series", "runout_vs_mass",
+           "aspect_vs_slope", "error_heatmap", "scaling_plot", "to_png_base64", "new_figure"]

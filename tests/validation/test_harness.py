@@ -1,0 +1,190 @@
+"""End to end: the harness on a store holding a synthetic measured experiment."""
+
+from __future__ import annotations
+
+import json
+import math
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from labdata.store import open_store
+from reports.cli import main
+from validation.cases import build_cases, parse_resolution
+from validation.harness import make_row, parse_gate, run_harness, summarize
+from validation import tolerances as tolmod
+from validation.units import UnitInputError
+
+from labdata.ingest import ingest
+from model import MuI, cylinder_height, paper_scene, simulate
+from validation.metrics import default_edge_threshold, model_perimeter
+
+import numpy as np
+
+# ---------------------------------------------------------------- the synthetic experiment
+# A deposit produced by the model at one parameter set on a coarse grid, measured the way a
+# lab would (perimeter = the model's one-grain edge contour enlarged by 1 %; pins along the
+# centre line at every cell centre, depths raised by 1 %), ingested with labdata's ingestion API.
+# Generated at run time; never bundled.
+
+EXP_ID = "synthetic-val-001"
+MATCHING_SET = "mu_i-ds26-d230"      # the set that generated the deposit
+FAR_SET = "mu_i-ds22-d226"           # much more mobile: must fail
+DX = 10e-3                           # the 'quick' resolution
+GRAIN = 100e-6
+
+
+def synthetic_store(root: Path, *, exp_id: str = EXP_ID) -> Path:
+    """Write the synthetic experiment into a user store at ``root`` and return ``root``."""
+    h0 = cylinder_height(0.5, 1400.0, 0.05)
+    scene = paper_scene(h0, math.radians(5.0), MuI(math.radians(26), math.radians(30), 0.3),
+                        r0=0.05, grain_diameter=GRAIN, dx=DX, nx=200, ny=120)
+    res = simulate(scene)
+    assert res.status == "arrested"
+    poly = model_perimeter(res.h, res.x, res.y, default_edge_threshold(GRAIN)) * 1.01
+    j = int(np.argmin(np.abs(res.y)))
+    xs = res.x[(res.x > -0.3) & (res.x < 0.6)]     # a pin at every cell centre
+    depth = np.interp(xs, res.x, 0.5 * (res.h[:, j] + res.h[:, j - 1])) * 1.01
+    keep = depth > 0
+    src = root.parent / f"{exp_id}-input"
+    src.mkdir(parents=True, exist_ok=True)
+    (src / "perimeter.csv").write_text(
+        "x,y\nm,m\n" + "".join(f"{float(x)!r},{float(y)!r}\n" for x, y in poly), encoding="utf-8")
+    (src / "profile.csv").write_text(
+        "x,y,depth\nm,m,m\n" + "".join(f"{float(x)!r},0.0,{float(d)!r}\n" for x, d in zip(xs[keep], depth[keep])),
+        encoding="utf-8")
+    (src / "experiment.toml").write_text(
+        "[experiment]\n"
+        f'id = "{exp_id}"\n'
+        'description = "synthetic: model deposit (mu(I) 26/30, dx = 10 mm), perturbed by 1 %"\n'
+        "[release]\n"
+        'material = "ballotini-100"\ngrain_diameter = "100 um"\nmass = "0.5 kg"\n'
+        'r0 = "5 cm"\nslope = "5 deg"\nbulk_density = "1.4 g/cm^3"\n'
+        "[tables]\n"
+        'perimeter = "perimeter.csv"\nprofile = "profile.csv"\n', encoding="utf-8")
+    ingest(src, root)
+    return root
+
+
+@pytest.fixture(scope="module")
+def store_dir(tmp_path_factory):
+    return synthetic_store(tmp_path_factory.mktemp("store") / "store")
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("cache")
+
+
+def _validate(store_dir, cache_dir, out, *extra):
+    return main(["validate", "--store", str(store_dir), "--out", str(out), "--cache",
+                 str(cache_dir), "--resolution", "quick", "--jobs", "1", "--quiet",
+                 "--tiers", "validation", "--experiments", EXP_ID, *extra])
+
+
+def _rows(out):
+    return json.loads((out / "results.json").read_text())["rows"]
+
+
+def test_cases_ask_only_for_measured_outputs(store_dir):
+    store = open_store(store_dir)
+    cases = build_cases(store, parse_resolution("quick"), experiments=[EXP_ID])
+    # best fit for 5 deg + the 15 Table II sets, because the experiment has measurements
+    assert len(cases) == 16
+    assert {c.params.set_id for c in cases} >= {MATCHING_SET, FAR_SET, "bestfit-th05"}
+    assert all(not c.scene().outputs.front for c in cases)   # no front was measured
+    assert cases[0].scene().dx == 10e-3 and cases[0].scene().nx == 200
+    bundled = build_cases(store, parse_resolution("quick"), experiments=["maeno2013-d100-M0.5-th05"])
+    assert [c.params.set_id for c in bundled] == ["bestfit-th05"]   # no measurements: best fit only
+
+
+def test_matching_set_passes_far_set_fails(store_dir, cache_dir, tmp_path):
+    out = tmp_path / "match"
+    rc = _validate(store_dir, cache_dir, out, "--gate", f"{EXP_ID}/{MATCHING_SET}")
+    rows = _rows(out)
+    match = [r for r in rows if r["case_id"] == f"{EXP_ID}/{MATCHING_SET}"]
+    assert {r["metric"] for r in match if r["verdict"] == "pass"} == {
+        "x_d", "h_inf", "aspect_ratio", "perimeter_iou", "hausdorff", "pin_rmse"}
+    front = [r for r in match if r["metric"] == "front_rmse"]
+    assert front[0]["verdict"] == "not measured" and not front[0]["gated"]
+    assert rc == 0
+    far = {r["metric"]: r for r in rows if r["case_id"] == f"{EXP_ID}/{FAR_SET}"}
+    assert far["x_d"]["verdict"] == "fail" and far["x_d"]["predicted"] > far["x_d"]["measured"]
+    assert far["h_inf"]["verdict"] == "fail" and far["h_inf"]["predicted"] < far["h_inf"]["measured"]
+    # the same run gated on the far-off set fails, and the JUnit XML says so
+    out2 = tmp_path / "far"
+    assert _validate(store_dir, cache_dir, out2, "--gate", f"{EXP_ID}/{FAR_SET}") == 1
+    tree = ET.parse(out2 / "junit.xml")
+    cases = {(tc.get("classname"), tc.get("name").split(" ")[0]): tc for tc in tree.iter("testcase")}
+    assert cases[(f"validation.{EXP_ID}/{FAR_SET}", "x_d")].find("failure") is not None
+    ok = cases[(f"validation.{EXP_ID}/{MATCHING_SET}", "x_d")]
+    assert ok.find("failure") is None and ok.find("skipped") is None
+    assert cases[(f"validation.{EXP_ID}/{MATCHING_SET}", "front_rmse")].find("skipped") is not None
+    # default gate (every validation comparison with measurements) fails: far-off sets fail
+    assert _validate(store_dir, cache_dir, tmp_path / "default") == 1
+    for name in ("results.csv", "results.json", "junit.xml", "report.html", "report.md"):
+        assert (out2 / name).stat().st_size > 0
+
+
+def test_second_run_hits_the_cache(store_dir, tmp_path, capsys):
+    cache = tmp_path / "cache"
+    args = ["--gate", "none", "--json"]
+    assert _validate(store_dir, cache, tmp_path / "a", *args) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["cache"]["hits"] == 0 and first["cache"]["writes"] > 0
+    assert _validate(store_dir, cache, tmp_path / "b", *args) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert second["cache"]["hits"] == first["cache"]["runs"] and second["cache"]["writes"] == 0
+    assert _rows(tmp_path / "a") == _rows(tmp_path / "b")
+
+
+def test_bundled_experiment_is_not_measured_never_pass(tmp_path):
+    res = run_harness(open_store(None), resolution=parse_resolution("quick"), n_jobs=1,
+                      tiers=["validation"], experiments=["maeno2013-d100-M0.5-th00"], quiet=True)
+    val = [r for r in res.rows if r.tier == "validation"]
+    assert val and all(r.verdict == "not measured" for r in val)
+    assert not any(r.gated for r in val)
+    assert res.summary["validation"]["pass"] == 0 and res.exit_code == 0
+    xd = next(r for r in val if r.metric == "x_d")
+    assert math.isfinite(xd.predicted) and xd.predicted > 0.1   # the model still ran
+    assert res.claims and any(c["claim_id"] == "IVA-01" for c in res.claims)
+    assert res.edge_summary   # edge-threshold sensitivity reported
+
+
+def test_verification_tier_passes(tmp_path):
+    res = run_harness(open_store(None), resolution=parse_resolution("quick"), n_jobs=1,
+                      tiers=["verification"], quiet=True)
+    got = {r.metric: r for r in res.rows}
+    assert set(got) == set(tolmod.METRICS["verification"])
+    assert all(r.verdict == "pass" for r in res.rows), [(r.metric, r.error) for r in res.rows]
+    assert got["ritter_order"].predicted > 0.5
+    assert got["heap_rest"].predicted == 0.0
+    assert res.exit_code == 0
+
+
+def test_not_measured_never_passes_and_summary_counts():
+    tol = tolmod.load()
+    r = make_row("validation", "c", "e", "coulomb", "delta=30", "x_d", 0.3, math.nan, tol)
+    assert r.verdict == "not measured"
+    ok = make_row("validation", "c", "e", "coulomb", "delta=30", "x_d", 0.3, 0.3, tol)
+    assert ok.verdict == "pass"
+    bad = make_row("validation", "c", "e", "coulomb", "delta=30", "x_d", 0.5, 0.3, tol)
+    assert bad.verdict == "fail"
+    ny = make_row("reproduction", "c", "", "", "", "x", math.nan, math.nan, None)
+    assert ny.verdict == "not yet"
+    s = summarize([r, ok, bad, ny])
+    assert s["validation"] == {"pass": 1, "fail": 1, "not measured": 1, "not yet": 0,
+                               "total": 3, "gated": 0, "gated_fail": 0}
+
+
+def test_gate_and_resolution_errors(store_dir, tmp_path, capsys):
+    with pytest.raises(Exception):
+        parse_gate("verificaton", ["a/b"], ["a"])
+    assert parse_gate("all", [], [])[0] == {"verification", "reproduction", "validation"}
+    with pytest.raises(UnitInputError):
+        parse_resolution("5")          # a bare number has no unit
+    assert parse_resolution("4mm").dx == pytest.approx(4e-3)
+    assert main(["validate", "--resolution", "5 kg", "--out", str(tmp_path / "x")]) == 2
+    assert main(["validate", "--store", str(store_dir), "--gate", "no-such-case*",
+                 "--tiers", "validation", "--out", str(tmp_path / "y")]) == 2
+    assert "neither a tier" in capsys.readouterr().err

@@ -1,0 +1,270 @@
+"""Validation cases: a release record x a friction parameter set x the measurements it has.
+
+A :class:`Case` builds the solver :class:`model.Scene` for one experiment and one parameter
+set, asking only for the outputs its measurements can be compared with (the front series
+only where a front was measured).  :func:`build_cases` enumerates the cases of a store:
+
+* ``selection="default"``: every experiment with the paper's best fit for its slope
+  (Fig. 16), and, for experiments *with measurements*, every Table II set as well;
+* ``selection="full"``: every experiment x every Table II set, plus the best fits.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from model import Coulomb, MuI, Outputs, Scene, paper_scene
+
+from .units import (ReleaseSI, UnitInputError, friction_rows_si, measurements_si,
+                    parse_length, release_si)
+
+#: The paper's plane: 2 m down-slope x 1.2 m across (Section II).
+PLANE_LENGTH, PLANE_WIDTH = 2.0, 1.2
+
+#: Resolution presets: cell size [m].
+RESOLUTIONS = {"quick": 10e-3, "standard": 5e-3, "paper": 2.5e-3}
+
+#: Default I0 of the mu(I) law (Sec. IV, GDR MiDi) [-].
+DEFAULT_I0 = 0.3
+
+SELECTIONS = ("default", "full")
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """A grid resolution.
+
+    Attributes
+    ----------
+    name : str
+        ``quick``, ``standard``, ``paper`` or the text the user gave (``"4mm"``).
+    dx : float
+        Cell size [m].
+    """
+
+    name: str
+    dx: float
+
+    @property
+    def grid(self) -> tuple[int, int]:
+        """(nx, ny) covering the paper's 2 m x 1.2 m plane."""
+        return (max(3, int(round(PLANE_LENGTH / self.dx))),
+                max(1, int(round(PLANE_WIDTH / self.dx))))
+
+    def describe(self) -> str:
+        """One line: ``standard: dx = 5 mm, 400 x 240 cells (2 m x 1.2 m)``."""
+        nx, ny = self.grid
+        return (f"{self.name}: dx = {self.dx * 1e3:g} mm, {nx} x {ny} cells "
+                f"({nx * self.dx:g} m x {ny * self.dx:g} m)")
+
+
+def parse_resolution(text: str | None) -> Resolution:
+    """A preset name or a length with its unit (``"5mm"``) -> :class:`Resolution`.
+
+    Raises
+    ------
+    UnitInputError
+        For a bare number, a non-length or a cell size outside [0.5 mm, 50 mm].
+    """
+    if text is None:
+        text = "standard"
+    key = text.strip().lower()
+    if key in RESOLUTIONS:
+        return Resolution(key, RESOLUTIONS[key])
+    dx = parse_length(text)
+    if not (0.5e-3 <= dx <= 50e-3):
+        raise UnitInputError(f"resolution {text!r}: the cell size must lie between 0.5 mm and "
+                             "50 mm on the 2 m x 1.2 m plane")
+    return Resolution(text.strip(), dx)
+
+
+@dataclass(frozen=True)
+class ParamSet:
+    """One friction parameter set.
+
+    Attributes
+    ----------
+    set_id : str
+        ``coulomb-d30``, ``mu_i-ds22-d230`` (Table II) or ``bestfit-th15`` (Fig. 16).
+    friction_model : str
+        ``coulomb`` or ``mu_i``.
+    delta, delta_s, delta_2 : float
+        Friction angles [rad] (NaN where the model does not use them).
+    i0 : float
+        mu(I) constant I0 [-] (NaN for Coulomb).
+    origin : str
+        ``table_ii`` or ``best_fit``.
+    """
+
+    set_id: str
+    friction_model: str
+    delta: float = math.nan
+    delta_s: float = math.nan
+    delta_2: float = math.nan
+    i0: float = math.nan
+    origin: str = "table_ii"
+
+    def friction(self):
+        """The solver friction law (:class:`model.Coulomb` or :class:`model.MuI`)."""
+        if self.friction_model == "coulomb":
+            return Coulomb(self.delta)
+        if self.friction_model == "mu_i":
+            i0 = DEFAULT_I0 if math.isnan(self.i0) else self.i0
+            return MuI(self.delta_s, self.delta_2, i0)
+        raise ValueError(f"unknown friction model {self.friction_model!r}")
+
+    @property
+    def params(self) -> str:
+        """The parameters in degrees, e.g. ``delta=30`` or ``delta_s=22; delta_2=30; I0=0.3``."""
+        if self.friction_model == "coulomb":
+            return f"delta={math.degrees(self.delta):g}"
+        i0 = DEFAULT_I0 if math.isnan(self.i0) else self.i0
+        return (f"delta_s={math.degrees(self.delta_s):g}; "
+                f"delta_2={math.degrees(self.delta_2):g}; I0={i0:g}")
+
+    @property
+    def label(self) -> str:
+        """Short label for figures: ``C 30`` or ``muI 22/30``."""
+        if self.friction_model == "coulomb":
+            return f"C {math.degrees(self.delta):g}"
+        return f"muI {math.degrees(self.delta_s):g}/{math.degrees(self.delta_2):g}"
+
+    @property
+    def mu_static(self) -> float:
+        """Friction coefficient at rest [-]."""
+        return math.tan(self.delta if self.friction_model == "coulomb" else self.delta_s)
+
+
+def table_ii_sets(store) -> list[ParamSet]:
+    """Table II of the store (Coulomb delta in {28, 30, 32} deg; mu(I) delta_s x delta_2)."""
+    out = []
+    for r in friction_rows_si(store.friction_sets()):
+        out.append(ParamSet(r["set_id"], r["friction_model"], r.get("delta", math.nan),
+                            r.get("delta_s", math.nan), r.get("delta_2", math.nan),
+                            r.get("i0", math.nan), "table_ii"))
+    return out
+
+
+def best_fit_sets(store) -> dict[float, ParamSet]:
+    """The paper's best fit per slope (Fig. 16), keyed by slope [rad]."""
+    out = {}
+    for r in friction_rows_si(store.best_fits()):
+        deg = math.degrees(r["slope"])
+        ps = ParamSet(f"bestfit-th{deg:02.0f}", r["friction_model"], r.get("delta", math.nan),
+                      r.get("delta_s", math.nan), r.get("delta_2", math.nan),
+                      r.get("i0", math.nan), "best_fit")
+        out[r["slope"]] = ps
+    return out
+
+
+def best_fit_for(slope: float, fits: dict[float, ParamSet], atol: float = math.radians(0.25)):
+    """The best fit stated for this slope [rad] (within ``atol``), or None."""
+    for s, ps in fits.items():
+        if abs(s - slope) <= atol:
+            return ps
+    return None
+
+
+@dataclass(frozen=True)
+class Case:
+    """One simulation to compare: a release, a parameter set, its measurements, a grid.
+
+    Attributes
+    ----------
+    release : ReleaseSI
+    params : ParamSet
+    resolution : Resolution
+    measured : dict of str to numpy.ndarray
+        ``perimeter`` (n, 2) [m], ``profile`` (n, 3) [m], ``front`` (n, 2) [s, m]; only kinds
+        present.
+    """
+
+    release: ReleaseSI
+    params: ParamSet
+    resolution: Resolution
+    measured: dict = field(default_factory=dict, hash=False, compare=False)
+
+    @property
+    def case_id(self) -> str:
+        """``<experiment_id>/<set_id>``."""
+        return f"{self.release.experiment_id}/{self.params.set_id}"
+
+    @property
+    def experiment_id(self) -> str:
+        return self.release.experiment_id
+
+    @property
+    def wants_front(self) -> bool:
+        """Whether a front series was measured (so the scene records one)."""
+        return "front" in self.measured
+
+    def scene(self) -> Scene:
+        """The paper's scene for this case (2 m x 1.2 m plane, release 0.5 m from the top).
+
+        Only the front series is optional output, and it is asked for only where a front
+        series was measured.
+        """
+        nx, ny = self.resolution.grid
+        rel = self.release
+        return paper_scene(rel.h0, rel.slope, self.params.friction(), r0=rel.r0,
+                           grain_diameter=rel.grain_diameter, dx=self.resolution.dx,
+                           nx=nx, ny=ny, outputs=Outputs(front=self.wants_front))
+
+
+def _safe(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", text)
+
+
+def load_experiments(store, experiments=None):
+    """(ReleaseSI, measurements) for every experiment of the store (or the ids given)."""
+    ids = store.experiment_ids() if experiments is None else list(experiments)
+    out = []
+    for eid in ids:
+        rel = release_si(store.release(eid))
+        out.append((rel, measurements_si(store.measurements(eid))))
+    return out
+
+
+def build_cases(store, resolution: Resolution, selection: str = "default",
+                experiments=None) -> list[Case]:
+    """Every validation case of a store.
+
+    Parameters
+    ----------
+    store : labdata.store.Store
+    resolution : Resolution
+    selection : {"default", "full"}
+        ``default``: the best fit for each experiment's slope, plus all Table II sets for
+        experiments with measurements; ``full``: all Table II sets (and the best fits) for
+        every experiment.
+    experiments : iterable of str, optional
+        Restrict to these experiment ids.
+
+    Returns
+    -------
+    list of Case
+    """
+    if selection not in SELECTIONS:
+        raise ValueError(f"selection must be one of {SELECTIONS}, got {selection!r}")
+    table = table_ii_sets(store)
+    fits = best_fit_sets(store)
+    cases = []
+    for rel, measured in load_experiments(store, experiments):
+        sets = []
+        bf = best_fit_for(rel.slope, fits)
+        if bf is not None:
+            sets.append(bf)
+        if measured or selection == "full":
+            sets += table
+        for ps in sets:
+            cases.append(Case(rel, ps, resolution, measured))
+    return cases
+
+
+__all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "SELECTIONS", "Resolution",
+           "parse_resolution", "ParamSet", "table_ii_sets", "best_fit_sets", "best_fit_for",
+           "Case", "load_experiments", "build_cases"]

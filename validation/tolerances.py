@@ -1,0 +1,288 @@
+"""Tolerances of the validation harness, read from a TOML file with a reason for each.
+
+The default file is ``validation/tolerances.toml`` (package data); a user file must hold
+the same entries.  Unknown keys, missing entries, a missing ``reason`` and values of the
+wrong dimension are all errors (:class:`ToleranceError`), listed together.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from .units import UnitInputError, parse_angle, parse_tolerance_value
+
+KINDS = ("relative", "absolute", "at_most", "at_least")
+
+#: Metrics of each tier: name -> dimension of an absolute / at_most value (None: dimensionless).
+METRICS: dict[str, dict[str, str | None]] = {
+    "verification": {
+        "ritter_l1": None, "ritter_order": None, "mangeney_l1": None,
+        "mangeney_contour": None, "mangeney_published": None, "block_stop_time": None,
+        "heap_rest": None, "y_invariance": None,
+    },
+    "reproduction": {
+        "yx_falls_with_theta": None, "yx_mass_spread": None, "hinf_coulomb_over_mui": None,
+        "scaling_hinf_lambda": None, "scaling_hinf_lambda_eps": None, "scaling_yx": None,
+    },
+    "validation": {
+        "x_d": "length", "h_inf": "length", "aspect_ratio": None, "perimeter_iou": None,
+        "hausdorff": "length", "pin_rmse": "length", "front_rmse": "length",
+    },
+}
+
+CLASS_KINDS = ("slope", "aspect")
+_ENTRY_KEYS = {"kind", "value", "reason", "regime"}
+_REGIME_KEYS = {"slope", "aspect", "value", "reason"}
+_TOP_KEYS = {"classes"} | set(METRICS)
+
+
+class ToleranceError(ValueError):
+    """An invalid tolerance file; ``problems`` lists every problem found."""
+
+    def __init__(self, source: str, problems: list[str]):
+        self.source = source
+        self.problems = list(problems)
+        super().__init__(f"{source}: " + "; ".join(self.problems))
+
+
+@dataclass(frozen=True)
+class Regime:
+    """A regime override: slope and/or aspect class, its value and reason."""
+
+    slope: str | None
+    aspect: str | None
+    value: float
+    reason: str
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """One metric's tolerance.
+
+    Attributes
+    ----------
+    tier, metric, kind : str
+    value : float
+        SI float ([m] for lengths) or dimensionless.
+    reason : str
+    regimes : tuple of Regime
+    dimension : str or None
+    """
+
+    tier: str
+    metric: str
+    kind: str
+    value: float
+    reason: str
+    regimes: tuple[Regime, ...] = ()
+    dimension: str | None = None
+
+    def error(self, predicted: float, reference: float) -> float:
+        """The error measure this kind compares with the value.
+
+        ``relative``: |p - r| / |r|; ``absolute``: |p - r|; ``at_most`` / ``at_least``: p.
+        """
+        if self.kind == "relative":
+            if reference == 0 or math.isnan(reference):
+                return math.nan
+            return abs(predicted - reference) / abs(reference)
+        if self.kind == "absolute":
+            return abs(predicted - reference)
+        return predicted
+
+    def passes(self, error: float, value: float | None = None) -> bool:
+        """Whether an error measure passes (NaN never passes)."""
+        v = self.value if value is None else value
+        if error is None or math.isnan(error):
+            return False
+        if self.kind == "at_least":
+            return error >= v
+        return error <= v
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """All tolerances of a file, and its regime classes."""
+
+    source: str
+    entries: dict = field(hash=False)
+    slope_classes: dict = field(hash=False)
+    aspect_classes: dict = field(hash=False)
+
+    def get(self, tier: str, metric: str) -> Tolerance:
+        return self.entries[(tier, metric)]
+
+    def classify(self, slope: float, aspect: float) -> tuple[str | None, str | None]:
+        """(slope class, aspect class) of a case (``slope`` [rad], ``aspect`` [-])."""
+        sc = next((n for n, (lo, hi) in self.slope_classes.items() if lo <= slope < hi), None)
+        ac = next((n for n, (lo, hi) in self.aspect_classes.items() if lo <= aspect < hi), None)
+        return sc, ac
+
+    def lookup(self, tier: str, metric: str, slope: float | None = None,
+               aspect: float | None = None) -> tuple[Tolerance, float, str]:
+        """The tolerance for a metric in the regime of a case.
+
+        Returns
+        -------
+        (Tolerance, value, reason)
+            The value and reason of the regime that matches most conditions (ties: the more
+            lenient one; the base entry when none matches).
+        """
+        tol = self.get(tier, metric)
+        if not tol.regimes or slope is None or aspect is None:
+            return tol, tol.value, tol.reason
+        sc, ac = self.classify(slope, aspect)
+        best, score = None, 0
+        for r in tol.regimes:
+            conds = [(r.slope, sc), (r.aspect, ac)]
+            if any(want is not None and want != have for want, have in conds):
+                continue
+            n = sum(want is not None for want, _ in conds)
+            lenient = best is not None and n == score and (
+                r.value < best.value if tol.kind == "at_least" else r.value > best.value)
+            if n > score or lenient:
+                best, score = r, n
+        if best is None:
+            return tol, tol.value, tol.reason
+        return tol, best.value, best.reason
+
+
+def default_path():
+    """The bundled default tolerance file."""
+    return resources.files("validation").joinpath("tolerances.toml")
+
+
+def load(path=None) -> Tolerances:
+    """Read and check a tolerance file (default: the bundled one).
+
+    Raises
+    ------
+    ToleranceError
+        Every problem of the file (unknown keys, missing entries or reasons, bad kinds,
+        values of the wrong dimension, unknown class names).
+    """
+    if path is None:
+        res = default_path()
+        text, source = res.read_text(encoding="utf-8"), "validation/tolerances.toml"
+    else:
+        p = Path(path)
+        source = str(p)
+        try:
+            if p.stat().st_size > 1 << 20:
+                raise ToleranceError(source, ["file larger than 1 MiB"])
+            text = p.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ToleranceError(source, [f"cannot read: {exc}"]) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ToleranceError(source, [f"invalid TOML: {exc}"]) from None
+    return parse(data, source)
+
+
+def _classes(data, problems, kind):
+    out = {}
+    raw = data.get("classes", {}).get(kind)
+    if not isinstance(raw, dict) or not raw:
+        problems.append(f"[classes.{kind}] missing or empty")
+        return out
+    for name, bounds in raw.items():
+        if not (isinstance(bounds, list) and len(bounds) == 2):
+            problems.append(f"classes.{kind}.{name}: must be [min, max]")
+            continue
+        try:
+            if kind == "slope":
+                lo, hi = (parse_angle(b) if isinstance(b, str) else None for b in bounds)
+                if lo is None or hi is None:
+                    raise UnitInputError("slope bounds need a unit, e.g. '12.5 deg'")
+            else:
+                lo, hi = (parse_tolerance_value(b, None) for b in bounds)
+        except UnitInputError as exc:
+            problems.append(f"classes.{kind}.{name}: {exc}")
+            continue
+        if not lo < hi:
+            problems.append(f"classes.{kind}.{name}: min must be below max")
+        out[name] = (lo, hi)
+    return out
+
+
+def parse(data: dict, source: str = "<tolerances>") -> Tolerances:
+    """Check a parsed TOML mapping and build :class:`Tolerances` (see :func:`load`)."""
+    problems: list[str] = []
+    for k in data:
+        if k not in _TOP_KEYS:
+            problems.append(f"unknown key {k!r} (allowed: {', '.join(sorted(_TOP_KEYS))})")
+    classes = data.get("classes", {})
+    if isinstance(classes, dict):
+        for k in classes:
+            if k not in CLASS_KINDS:
+                problems.append(f"unknown key 'classes.{k}' (allowed: slope, aspect)")
+    slope_classes = _classes(data, problems, "slope")
+    aspect_classes = _classes(data, problems, "aspect")
+    entries = {}
+    for tier, metrics in METRICS.items():
+        table = data.get(tier)
+        if not isinstance(table, dict):
+            problems.append(f"[{tier}] missing")
+            continue
+        for m in table:
+            if m not in metrics:
+                problems.append(f"unknown key '{tier}.{m}' (metrics: {', '.join(metrics)})")
+        for m, dim in metrics.items():
+            e = table.get(m)
+            where = f"{tier}.{m}"
+            if not isinstance(e, dict):
+                problems.append(f"[{where}] missing")
+                continue
+            for k in e:
+                if k not in _ENTRY_KEYS or (k == "regime" and tier != "validation"):
+                    problems.append(f"unknown key '{where}.{k}'")
+            kind = e.get("kind")
+            if kind not in KINDS:
+                problems.append(f"{where}.kind must be one of {KINDS}, got {kind!r}")
+                continue
+            reason = e.get("reason")
+            if not isinstance(reason, str) or not reason.strip():
+                problems.append(f"{where}.reason missing (every tolerance says why)")
+            vdim = dim if kind in ("absolute", "at_most", "at_least") else None
+            try:
+                value = parse_tolerance_value(e.get("value"), vdim)
+            except UnitInputError as exc:
+                problems.append(f"{where}.value: {exc}")
+                continue
+            regimes = []
+            for i, r in enumerate(e.get("regime", []) if isinstance(e.get("regime", []), list)
+                                  else [None]):
+                rw = f"{where}.regime[{i}]"
+                if not isinstance(r, dict):
+                    problems.append(f"{rw}: must be a table")
+                    continue
+                for k in r:
+                    if k not in _REGIME_KEYS:
+                        problems.append(f"unknown key '{rw}.{k}'")
+                if r.get("slope") is None and r.get("aspect") is None:
+                    problems.append(f"{rw}: names neither a slope nor an aspect class")
+                if r.get("slope") is not None and r["slope"] not in slope_classes:
+                    problems.append(f"{rw}.slope: unknown class {r['slope']!r}")
+                if r.get("aspect") is not None and r["aspect"] not in aspect_classes:
+                    problems.append(f"{rw}.aspect: unknown class {r['aspect']!r}")
+                if not isinstance(r.get("reason"), str) or not r["reason"].strip():
+                    problems.append(f"{rw}.reason missing")
+                try:
+                    rv = parse_tolerance_value(r.get("value"), vdim)
+                except UnitInputError as exc:
+                    problems.append(f"{rw}.value: {exc}")
+                    continue
+                regimes.append(Regime(r.get("slope"), r.get("aspect"), rv, str(r.get("reason"))))
+            entries[(tier, m)] = Tolerance(tier, m, kind, value, str(reason), tuple(regimes), dim)
+    if problems:
+        raise ToleranceError(source, problems)
+    return Tolerances(source, entries, slope_classes, aspect_classes)
+
+
+__all__ = ["KINDS", "METRICS", "ToleranceError", "Regime", "Tolerance", "Tolerances",
+           "default_path", "load", "parse"]

@@ -1,0 +1,265 @@
+"""The one place where the validation layer strips units (DESIGN §2).
+
+Store rows and tables carry pint quantities; the harness, the metrics and the solver work in
+SI floats (metres, seconds, radians, kilograms).  Every ``.m_as(...)`` / ``.pint.to(...)`` of
+:mod:`validation` lives here; the rest of the package gets plain floats and numpy arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import pint
+
+from labdata.tables import magnitudes
+from labdata.units import parse_quantity, ureg
+
+
+class UnitInputError(ValueError):
+    """A quantity with a missing or wrong unit (e.g. ``--resolution 5`` or ``"5 kg"``)."""
+
+
+# --------------------------------------------------------------------------- scalars
+
+def si(q, unit: str) -> float:
+    """Magnitude of a pint Quantity in ``unit`` as a float (NaN for None).
+
+    Parameters
+    ----------
+    q : pint.Quantity or None
+    unit : str
+        Target unit, e.g. ``"m"``, ``"rad"``, ``"kg / m**3"``.
+
+    Returns
+    -------
+    float
+    """
+    if q is None:
+        return math.nan
+    return float(q.m_as(unit))
+
+
+def parse_length(text: str) -> float:
+    """Parse a length such as ``"5mm"`` or ``"0.01 m"`` from user input [m].
+
+    Raises
+    ------
+    UnitInputError
+        When the text is not a number with a length unit, or not positive.
+    """
+    try:
+        q = parse_quantity(text)
+    except ValueError as exc:
+        raise UnitInputError(str(exc)) from None
+    if q.dimensionality != ureg.metre.dimensionality:
+        raise UnitInputError(f"{text!r} is not a length (give e.g. '5 mm')")
+    value = float(q.m_as("m"))
+    if not (value > 0 and math.isfinite(value)):
+        raise UnitInputError(f"{text!r}: a length must be positive")
+    return value
+
+
+def parse_angle(text: str) -> float:
+    """Parse an angle such as ``"12.5 deg"`` from a configuration file [rad]."""
+    try:
+        q = parse_quantity(text)
+    except ValueError as exc:
+        raise UnitInputError(str(exc)) from None
+    if q.dimensionality or not str(q.units) in ("degree", "radian"):
+        raise UnitInputError(f"{text!r} is not an angle in degree or radian")
+    return float(q.m_as("rad"))
+
+
+# --------------------------------------------------------------------------- releases
+
+@dataclass(frozen=True)
+class ReleaseSI:
+    """A release record in SI floats.
+
+    Attributes
+    ----------
+    experiment_id, material, origin, h0_source : str
+    mass : float
+        Released mass M [kg].
+    r0 : float
+        Tube radius [m].
+    h0 : float
+        The initial height a simulation uses (the store's ``h0_model``) [m].
+    slope : float
+        Plane inclination theta [rad].
+    grain_diameter : float
+        Grain diameter d [m].
+    bulk_density : float
+        Bulk density [kg m^-3].
+    """
+
+    experiment_id: str
+    material: str
+    origin: str
+    h0_source: str
+    mass: float
+    r0: float
+    h0: float
+    slope: float
+    grain_diameter: float
+    bulk_density: float
+
+    @property
+    def aspect_ratio(self) -> float:
+        """A = h0 / r0 of the height a simulation uses [-]."""
+        return self.h0 / self.r0
+
+    @property
+    def slope_deg(self) -> float:
+        """Slope in degrees (for labels) [degree]."""
+        return math.degrees(self.slope)
+
+
+def release_si(release) -> ReleaseSI:
+    """Convert a :class:`labdata.records.Release` to SI floats.
+
+    Parameters
+    ----------
+    release : labdata.records.Release
+
+    Returns
+    -------
+    ReleaseSI
+        ``h0`` is ``release.h0_model`` (the height the store says a simulation uses) [m].
+    """
+    return ReleaseSI(
+        experiment_id=release.experiment_id, material=release.material,
+        origin=release.origin, h0_source=release.h0_source,
+        mass=si(release.mass, "kg"), r0=si(release.r0, "m"), h0=si(release.h0_model, "m"),
+        slope=si(release.slope, "rad"), grain_diameter=si(release.grain_diameter, "m"),
+        bulk_density=si(release.bulk_density, "kg / m**3"),
+    )
+
+
+# --------------------------------------------------------------------------- measurement tables
+
+def perimeter_si(frame: pd.DataFrame) -> np.ndarray:
+    """A perimeter table as an ``(n, 2)`` array of (x, y) [m] from the release axis."""
+    return np.column_stack([magnitudes(frame["x"], "m"), magnitudes(frame["y"], "m")])
+
+
+def profile_si(frame: pd.DataFrame) -> np.ndarray:
+    """A pin-depth table as an ``(n, 3)`` array of (x, y, depth) [m]."""
+    return np.column_stack([magnitudes(frame["x"], "m"), magnitudes(frame["y"], "m"),
+                            magnitudes(frame["depth"], "m")])
+
+
+def front_si(frame: pd.DataFrame) -> np.ndarray:
+    """A front series as an ``(n, 2)`` array of (t [s], front position [m])."""
+    return np.column_stack([magnitudes(frame["t"], "s"),
+                            magnitudes(frame["front_position"], "m")])
+
+
+_MEASUREMENT_CONVERTERS = {"perimeter": perimeter_si, "profile": profile_si, "front": front_si}
+
+
+def measurements_si(tables: dict) -> dict[str, np.ndarray]:
+    """``store.measurements(id)`` converted table by table (only kinds present)."""
+    return {k: _MEASUREMENT_CONVERTERS[k](v) for k, v in tables.items()
+            if k in _MEASUREMENT_CONVERTERS}
+
+
+# --------------------------------------------------------------------------- parameter tables
+
+def _cell(row, name: str, unit: str) -> float:
+    v = row.get(name) if hasattr(row, "get") else None
+    if v is None or not isinstance(v, pint.Quantity):
+        return math.nan
+    m = v.magnitude
+    if m is pd.NA or pd.isna(m):
+        return math.nan
+    return float(v.m_as(unit))
+
+
+def _text(row, name: str) -> str:
+    v = row.get(name, "") if hasattr(row, "get") else ""
+    if v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NA:
+        return ""
+    return str(v)
+
+
+def friction_rows_si(frame: pd.DataFrame) -> list[dict]:
+    """Rows of a friction-set (Table II) or best-fit table as dicts of SI floats.
+
+    Angles (``delta``, ``delta_s``, ``delta_2``, ``slope``) in [rad], ``mass`` in [kg],
+    ``i0`` [-]; NaN where the table leaves a cell empty; text columns as strings.
+    """
+    out = []
+    for i in range(len(frame)):
+        row = frame.iloc[i]
+        rec = {c: _text(row, c) for c in ("set_id", "friction_model", "figure", "quote",
+                                           "source", "notes", "dataset") if c in frame}
+        for c in ("delta", "delta_s", "delta_2", "slope"):
+            if c in frame:
+                rec[c] = _cell(row, c, "rad")
+        if "i0" in frame:
+            rec["i0"] = _cell(row, "i0", "dimensionless")
+        if "mass" in frame:
+            rec["mass"] = _cell(row, "mass", "kg")
+        out.append(rec)
+    return out
+
+
+def claims_si(frame: pd.DataFrame) -> list[dict]:
+    """The paper's stated comparisons as dicts: slopes [rad], masses [kg], bounds as fractions."""
+    out = []
+    text_cols = ("claim_id", "section", "figure", "comparison", "friction_model", "parameters",
+                 "metric", "direction", "qualifier", "scope", "quote", "notes", "dataset")
+    for i in range(len(frame)):
+        row = frame.iloc[i]
+        rec = {c: _text(row, c) for c in text_cols if c in frame}
+        for c in ("slope_min", "slope_max"):
+            rec[c] = _cell(row, c, "rad")
+        for c in ("mass_min", "mass_max"):
+            rec[c] = _cell(row, c, "kg")
+        for c in ("low", "high"):
+            rec[c] = _cell(row, c, "dimensionless")  # percent -> fraction
+        out.append(rec)
+    return out
+
+
+__all__ = ["UnitInputError", "si", "parse_length", "parse_angle", "ReleaseSI", "release_si",
+           "perimeter_si", "profile_si", "front_si", "measurements_si", "friction_rows_si",
+           "claims_si"]
+
+
+def parse_tolerance_value(value, dimension: str | None) -> float:
+    """A tolerance value from a TOML file in SI floats.
+
+    Parameters
+    ----------
+    value : float, int or str
+        A bare number for a dimensionless tolerance, ``"3 cm"`` for a length.
+    dimension : {"length", "time", None}
+        The metric's dimension (None: dimensionless, a bare number is required).
+
+    Returns
+    -------
+    float
+        [m], [s] or [-].
+    """
+    if dimension is None:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UnitInputError(f"expected a bare number, got {value!r}")
+        return float(value)
+    if not isinstance(value, str):
+        raise UnitInputError(f"expected a quantity with its unit such as '3 cm', got {value!r}")
+    try:
+        q = parse_quantity(value)
+    except ValueError as exc:
+        raise UnitInputError(str(exc)) from None
+    unit = {"length": "m", "time": "s"}[dimension]
+    if q.dimensionality != ureg.Unit(unit).dimensionality:
+        raise UnitInputError(f"{value!r} is not a {dimension}")
+    return float(q.m_as(unit))
+
+
+__all__ += ["parse_tolerance_value"]
