@@ -23,6 +23,7 @@ import json
 import math
 import os
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -209,13 +210,20 @@ class RunCache:
         _fsync_write(js, text.encode("utf-8"))
         self.writes += 1
 
-    def clean_temporaries(self) -> int:
-        """Remove temporary files left by interrupted writes; returns how many."""
+    def clean_temporaries(self, max_age_s: float = 3600.0) -> int:
+        """Remove temporary files left by interrupted writes; returns how many.
+
+        Only files older than ``max_age_s`` [s] are removed, so a sweep running beside this
+        one keeps the file it is writing.
+        """
         if self.root is None or not self.root.is_dir():
             return 0
         n = 0
+        now = time.time()
         for p in self.root.glob(f"{_TMP_PREFIX}*"):
             try:
+                if now - p.stat().st_mtime < max_age_s:
+                    continue
                 p.unlink()
                 n += 1
             except OSError:

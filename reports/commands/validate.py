@@ -124,26 +124,34 @@ def build_figures(result) -> dict:
                 F.front_series(fr, lab=meas["front"], ax=ax, title=eid)
                 figs["fronts"].append((f"{eid}: front position against time (Fig. 14)",
                                        F.to_png_base64(fig)))
-        pts = []
-        for eid, lst in by_exp.items():
-            b = best(lst)
-            if b.get("model"):
-                pts.append({"slope_deg": math.degrees(b["slope"]), "mass": b["mass"],
-                            "x_d": b["model"]["x_d"], "aspect_ratio": b["model"]["aspect_ratio"],
-                            "source": f"model: {b['label']}"})
-            lab = b.get("lab") or {}
-            if lab and math.isfinite(lab.get("x_d", math.nan)):
-                pts.append({"slope_deg": math.degrees(b["slope"]), "mass": b["mass"],
-                            "x_d": lab["x_d"], "aspect_ratio": lab["aspect_ratio"],
-                            "source": "lab"})
-        if pts:
+        grains = sorted({round(i["grain_diameter"] * 1e6) for i in infos})
+        for grain in grains:
+            pts = []
+            for eid, lst in by_exp.items():
+                b = best(lst)
+                if round(b["grain_diameter"] * 1e6) != grain:
+                    continue
+                if b.get("model"):
+                    pts.append({"slope_deg": math.degrees(b["slope"]), "mass": b["mass"],
+                                "x_d": b["model"]["x_d"],
+                                "aspect_ratio": b["model"]["aspect_ratio"],
+                                "source": f"model: {b['label']}"})
+                lab = b.get("lab") or {}
+                if lab and math.isfinite(lab.get("x_d", math.nan)):
+                    pts.append({"slope_deg": math.degrees(b["slope"]), "mass": b["mass"],
+                                "x_d": lab["x_d"], "aspect_ratio": lab["aspect_ratio"],
+                                "source": "lab"})
+            if not pts:
+                continue
             fig, ax = F.new_figure()
-            F.runout_vs_mass(pts, ax=ax, title="x_d against M per slope, best fits (Fig. 12)")
-            figs["trends"].append(("x_d against M for each slope: model (best fit per slope, "
-                                   "filled) and lab (open, where measured)", F.to_png_base64(fig)))
+            F.runout_vs_mass(pts, ax=ax, title=f"x_d against M, d = {grain} um (Fig. 12)")
+            figs["trends"].append((f"x_d against M for each slope, d = {grain} um: model (best "
+                                   "fit per slope, filled) and lab (open, where measured)",
+                                   F.to_png_base64(fig)))
             fig, ax = F.new_figure()
-            F.aspect_vs_slope(pts, ax=ax, title="y_inf/x_inf against slope (Fig. 13)")
-            figs["trends"].append(("y_inf/x_inf against slope for each mass", F.to_png_base64(fig)))
+            F.aspect_vs_slope(pts, ax=ax, title=f"y_inf/x_inf against slope, d = {grain} um (Fig. 13)")
+            figs["trends"].append((f"y_inf/x_inf against slope for each mass, d = {grain} um",
+                                   F.to_png_base64(fig)))
         rp = [p for p in result.reproduction_points if p["model"] == "coulomb"]
         if rp:
             grp = ["eps/lambda >= 0.5" if p["eps"] / p["lam"] >= 0.5 else "eps/lambda < 0.5"

@@ -74,7 +74,8 @@ def test_interrupted_writes_are_never_read(tmp_path, monkeypatch):
     (tmp_path / f".tmp-{key}.json.abc").write_text("{", encoding="utf-8")
     c.put(_record(key))
     assert c.get(key) is not None
-    assert c.clean_temporaries() == 1
+    assert c.clean_temporaries() == 0          # young: may belong to a running sweep
+    assert c.clean_temporaries(max_age_s=0) == 1
 
 
 def test_pickled_npz_is_refused(tmp_path):

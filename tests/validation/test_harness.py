@@ -188,3 +188,14 @@ def test_gate_and_resolution_errors(store_dir, tmp_path, capsys):
     assert main(["validate", "--store", str(store_dir), "--gate", "no-such-case*",
                  "--tiers", "validation", "--out", str(tmp_path / "y")]) == 2
     assert "neither a tier" in capsys.readouterr().err
+
+
+def test_scheduler_without_dask_is_a_usage_error(tmp_path, capsys):
+    try:
+        import dask.distributed  # noqa: F401
+        pytest.skip("dask is installed here")
+    except ImportError:
+        pass
+    rc = main(["validate", "--tiers", "verification", "--scheduler", "tcp://127.0.0.1:1",
+               "--no-cache", "--quiet", "--out", str(tmp_path / "o")])
+    assert rc == 2 and "slumplab[dask]" in capsys.readouterr().err
