@@ -1,8 +1,8 @@
 """Run cache: one finished simulation per key, written atomically, read back without pickle.
 
-The key is the SHA-256 of the scene's JSON description (``Scene.to_dict()``, sorted keys)
-and the solver version (``model.__version__``), so a changed scene or solver never reuses
-a result.  Each entry is two files in the cache folder::
+The key is the SHA-256 of the scene's JSON description (``Scene.to_dict()``, sorted keys),
+the solver version (``model.__version__``) and a digest of the solver's source files (the
+version is not bumped on every edit), so a changed scene or solver never reuses a result.  Each entry is two files in the cache folder::
 
     <key>.npz    the arrays (depth field, coordinates, front series), numpy's format
     <key>.json   the scalars (status, times, budgets) and the SHA-256 of the .npz
@@ -36,10 +36,23 @@ FORMAT = 1
 _TMP_PREFIX = ".tmp-"
 
 
+def _model_source_digest() -> str:
+    """SHA-256 of the solver's Python sources, so an edit without a version bump is a miss."""
+    h = hashlib.sha256()
+    root = Path(model.__file__).parent
+    for p in sorted(root.rglob("*.py")):
+        h.update(p.relative_to(root).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+_SOURCE_DIGEST = _model_source_digest()
+
+
 def scene_key(scene) -> str:
-    """SHA-256 hex digest of a scene and the solver version."""
+    """SHA-256 hex digest of a scene, the solver version and the solver's source digest."""
     payload = json.dumps({"scene": scene.to_dict(), "model_version": model.__version__,
-                          "format": FORMAT}, sort_keys=True, separators=(",", ":"),
+                          "model_source": _SOURCE_DIGEST, "format": FORMAT}, sort_keys=True, separators=(",", ":"),
                          allow_nan=True)
     return hashlib.sha256(payload.encode("utf-8")).hexdigest()
 
