@@ -804,16 +804,19 @@ def format_table(frame: pd.DataFrame, kind: str) -> str:
     return buf.getvalue()
 
 
-def atomic_write_bytes(path, data: bytes) -> None:
+def atomic_write_bytes(path, data: bytes, prefix: str = ".") -> None:
     """Write a file atomically: temporary file in the same folder, fsync, :func:`os.replace`.
 
     Parameters
     ----------
     path : str or os.PathLike
     data : bytes
+    prefix : str
+        Start of the temporary file's name (``<prefix><name>.<random>.tmp``), so a caller
+        can recognise and clean up temporaries left by a killed writer.
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f"{prefix}{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)

@@ -22,7 +22,6 @@ import io
 import json
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 import model
+from labdata.tables import atomic_write_bytes
 
 #: Bumped when the layout of an entry changes.
 FORMAT = 1
@@ -135,19 +135,7 @@ class RunRecord:
 
 
 def _fsync_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f"{_TMP_PREFIX}{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    atomic_write_bytes(path, data, prefix=_TMP_PREFIX)
 
 
 class RunCache:
