@@ -17,11 +17,26 @@ Modules: :mod:`labdata.units` (the one pint registry), :mod:`labdata.nomenclatur
 ``model``, ``validation`` or ``reports``.
 """
 
-from .checks import ConsistencyWarning, model_h0
-from .ingest import IngestError, IngestResult  # not ``ingest``: it would hide the module
-from .records import Release
-from .store import Store, open_store
-from .tables import Problem, TableError, read_table, write_table
+import importlib
 
-__all__ = ["open_store", "Store", "Release", "IngestError", "IngestResult",
-           "ConsistencyWarning", "model_h0", "Problem", "TableError", "read_table", "write_table"]
+#: public name -> submodule; imported on first use, so that ``import labdata.units`` (the CLI's
+#: quantity parsing) does not pay for pandas tables and the store.
+_EXPORTS = {
+    "ConsistencyWarning": "checks", "model_h0": "checks",
+    "IngestError": "ingest", "IngestResult": "ingest",  # not ``ingest``: it would hide the module
+    "Release": "records", "Store": "store", "open_store": "store",
+    "Problem": "tables", "TableError": "tables", "read_table": "tables", "write_table": "tables",
+}
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
