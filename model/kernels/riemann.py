@@ -47,18 +47,17 @@ def physical_flux(h, un, ut, gp, gam_n, gam_t):
 
 
 @njit(cache=True, error_model="numpy")
-def wave_speeds(hL, uL, hR, uR, gp, gam):
+def wave_speeds(hL, uL, cL, hR, uR, cR, gam):
     """Lower and upper signal-speed estimates (S_L, S_R) for one face [m s^-1].
 
-    With ``gam == 1`` these are Toro's estimates: ``S_L = min(u_L - c_L, u* - c*)``,
+    ``cL``, ``cR`` are the sound speeds sqrt(g' h) of the two sides.  With ``gam == 1``
+    these are Toro's estimates: ``S_L = min(u_L - c_L, u* - c*)``,
     ``S_R = max(u_R + c_R, u* + c*)`` from the two-rarefaction star state, and the exact
     dry-front speeds ``u -+ 2c`` when one side is dry.  With ``gam != 1`` the
     eigenvalues of the modified system ``gam u +- sqrt(gam (gam - 1) u^2 + g' h)`` bound the
     waves (Davis-type estimate), and the dry-front speed uses that system's sound speed.
     """
     if gam == 1.0:
-        cL = math.sqrt(gp * hL)
-        cR = math.sqrt(gp * hR)
         if hL <= 0.0:
             return uR - 2.0 * cR, uR + cR
         if hR <= 0.0:
@@ -69,8 +68,8 @@ def wave_speeds(hL, uL, hR, uR, gp, gam):
         us = 0.5 * (uL + uR) + (cL - cR)
         cs = 0.5 * (cL + cR) + 0.25 * (uL - uR)
         return min(uL - cL, us - cs), max(uR + cR, us + cs)
-    aL = math.sqrt(gam * (gam - 1.0) * uL * uL + gp * hL)
-    aR = math.sqrt(gam * (gam - 1.0) * uR * uR + gp * hR)
+    aL = math.sqrt(gam * (gam - 1.0) * uL * uL + cL * cL)
+    aR = math.sqrt(gam * (gam - 1.0) * uR * uR + cR * cR)
     if hL <= 0.0:
         return gam * uR - 2.0 * aR, gam * uR + aR
     if hR <= 0.0:
@@ -101,11 +100,22 @@ def face_flux(hL, unL, utL, hR, unR, utR, gp, gam_n, gam_t, hllc):
         (F_h [m^2 s^-1], F_n [m^3 s^-2], F_t [m^3 s^-2], largest |signal speed| [m s^-1]);
         the time step must respect the last one for the depth to stay non-negative.
     """
+    return face_flux_c(hL, unL, utL, math.sqrt(gp * hL), hR, unR, utR, math.sqrt(gp * hR),
+                       gp, gam_n, gam_t, hllc)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t, hllc):
+    """:func:`face_flux` with the sound speeds ``c = sqrt(g' h)`` [m s^-1] given.
+
+    The stepper computes velocities and sound speeds once per cell and row, so the face
+    solver needs one division (1 / (S_R - S_L)) and no square root in the common case.
+    """
     if hL <= 0.0 and hR <= 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    SL, SR = wave_speeds(hL, unL, hR, unR, gp, gam_n)
+    SL, SR = wave_speeds(hL, unL, cL, hR, unR, cR, gam_n)
     if not (SR > SL):  # degenerate estimate: fall back on a symmetric Rusanov bound
-        a = max(abs(unL) + math.sqrt(gp * hL), abs(unR) + math.sqrt(gp * hR))
+        a = max(abs(unL) + cL, abs(unR) + cR)
         SL = -a
         SR = a
     smax = max(abs(SL), abs(SR))
@@ -122,17 +132,17 @@ def face_flux(hL, unL, utL, hR, unR, utR, gp, gam_n, gam_t, hllc):
     fh = ((SR * fLh - SL * fRh) + slsr * (hR - hL)) * inv
     fn = ((SR * fLn - SL * fRn) + slsr * (hR * unR - hL * unL)) * inv
     if hllc:
+        # only the sign of the contact speed S* = num / den matters (it picks the upwind
+        # tangential velocity): compare signs instead of dividing; a tie (S* = 0, or a
+        # degenerate den) takes the mean, symmetrically
         num = SL * hR * (unR - SR) - SR * hL * (unL - SL)
         den = hR * (unR - SR) - hL * (unL - SL)
-        s_star = 0.0
-        if den != 0.0:
-            s_star = num / den
-        if s_star > 0.0:
-            ft = gam_t * fh * utL
-        elif s_star < 0.0:
-            ft = gam_t * fh * utR
-        else:
+        if num == 0.0 or den == 0.0:
             ft = gam_t * fh * (0.5 * (utL + utR))
+        elif (num > 0.0) == (den > 0.0):
+            ft = gam_t * fh * utL
+        else:
+            ft = gam_t * fh * utR
     else:
         ft = ((SR * fLt - SL * fRt) + slsr * (hR * utR - hL * utL)) * inv
     return fh, fn, ft, smax

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from .riemann import face_flux
+from .riemann import face_flux_c
 
 # Friction kinds (compile-time constants).
 FRICTIONLESS, COULOMB, MU_I = 0, 1, 2
@@ -62,63 +62,54 @@ CFL_LIMIT = 0.5
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def face(hL, mnL, mtL, hR, mnR, mtR, gp, gam_n, gam_t, drive, mus, inv_dx, hdry, hthin, HOLD,
-         GAM, HLLC):
-    """Flux through an interior face: (F_h, F_n seen by L, F_n seen by R, F_t, speed).
+def face(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t, drive, mus, inv_dx, hdry, hthin,
+         HOLD, GAM, HLLC):
+    """Flux through a face: (F_h, F_n seen by L, F_n seen by R, F_t, signal speed).
 
-    A face between two cells below the dry threshold is closed (they keep their mass).
+    Takes each side's depth, normal and tangential velocity and sound speed.  A face between
+    two cells below the dry threshold is closed (they keep their mass).  A face between
+    two cells at rest (velocity exactly 0; a dry cell is at rest) is held when friction can
+    hold the force across it, ``|(h_L - h_R)/dx + n_x tan(theta)| <= mu_s``: no mass, no
+    tangential momentum, only each side's own hydrostatic pressure.
     """
     if hL < hdry and hR < hdry:
         return 0.0, 0.0, 0.0, 0.0, 0.0
     if HOLD:
-        if mnL == 0.0 and mtL == 0.0 and mnR == 0.0 and mtR == 0.0:
+        if unL == 0.0 and utL == 0.0 and unR == 0.0 and utR == 0.0:
             if hL == 0.0 and hR == 0.0:
                 return 0.0, 0.0, 0.0, 0.0, 0.0
             if abs((hL - hR) * inv_dx + drive) <= mus:
                 return 0.0, 0.5 * gp * hL * hL, 0.5 * gp * hR * hR, 0.0, 0.0
-    unL = 0.0
-    utL = 0.0
-    if hL > 0.0:
-        unL = mnL / hL
-        utL = mtL / hL
-    unR = 0.0
-    utR = 0.0
-    if hR > 0.0:
-        unR = mnR / hR
-        utR = mtR / hR
     if GAM:
         if hL < hthin or hR < hthin:
             # Shape factors act only where the layer is thick: at a thin front the
             # upwind momentum flux gam h u^2 would hand each newly wetted cell gam times
             # the velocity of the one behind it (a runaway); plug flow (gam = 1) at the tip
             # is also what Hogg & Pritchard (2004) argue the front condition needs.
-            fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, 1.0, 1.0, HLLC)
+            fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, 1.0, 1.0, HLLC)
         else:
-            fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, gam_n, gam_t, HLLC)
+            fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t,
+                                        HLLC)
     else:
-        fh, fn, ft, s = face_flux(hL, unL, utL, hR, unR, utR, gp, 1.0, 1.0, HLLC)
+        fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, 1.0, 1.0, HLLC)
     return fh, fn, fn, ft, s
 
-@njit(cache=True, inline="always", error_model="numpy")
-def xface(h, hu, hv, i, j, nx, p, SLOPE, HOLD, GAM, HLLC):
-    """Flux through the x-face between rows i-1 and i (0 <= i <= nx)."""
-    drive = p[P_TAN] if SLOPE else 0.0
-    # transmissive boundaries: the ghost cell copies the boundary cell, and the flux goes
-    # through the same solver as inside, so a uniform state stays uniform bit for bit
-    il = i - 1 if i > 0 else 0
-    ir = i if i < nx else nx - 1
-    return face(h[il, j], hu[il, j], hv[il, j], h[ir, j], hu[ir, j], hv[ir, j],
-                p[P_GP], p[P_G1], p[P_G2], drive, p[P_MU], 1.0 / p[P_DX], p[P_HDRY], p[P_HTHIN],
-                HOLD, GAM, HLLC)
 
 @njit(cache=True, inline="always", error_model="numpy")
-def yface(h, hu, hv, i, j, ny, p, HOLD, GAM, HLLC):
-    """Flux through the y-face between columns j-1 and j (0 <= j <= ny), in the y frame."""
-    jl = j - 1 if j > 0 else 0
-    jr = j if j < ny else ny - 1
-    return face(h[i, jl], hv[i, jl], hu[i, jl], h[i, jr], hv[i, jr], hu[i, jr],
-                p[P_GP], p[P_G3], p[P_G2], 0.0, p[P_MU], 1.0 / p[P_DX], p[P_HDRY], p[P_HTHIN],
-                HOLD, GAM, HLLC)
+def primitives(h, hu, hv, i, jlo, jhi, gp, out):
+    """Velocities and sound speed of row i, cells jlo..jhi-1, into out[0..2] (0 where dry)."""
+    for j in range(jlo, jhi):
+        d = h[i, j]
+        if d > 0.0:
+            inv = 1.0 / d
+            out[0, j] = hu[i, j] * inv
+            out[1, j] = hv[i, j] * inv
+            out[2, j] = math.sqrt(gp * d)
+        else:
+            out[0, j] = 0.0
+            out[1, j] = 0.0
+            out[2, j] = 0.0
+
 
 @njit(cache=True, inline="always", error_model="numpy")
 def cell_speed(h, mx, my, p, GAM):
@@ -126,8 +117,9 @@ def cell_speed(h, mx, my, p, GAM):
     if h <= 0.0:
         return 0.0
     c2 = p[P_GP] * h
-    u = abs(mx) / h
-    v = abs(my) / h
+    inv = 1.0 / h
+    u = abs(mx) * inv
+    v = abs(my) * inv
     if GAM:
         g1 = p[P_G1]
         g3 = p[P_G3]
@@ -162,10 +154,12 @@ def relax(hnew, mx, my, dt, p, FRIC, SLOPE):
     return mx * f, my * f
 
 @njit(cache=True, inline="always", error_model="numpy")
-def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE, HOLD, GAM, HLLC):
+def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, prim, red, FRIC, SLOPE, HOLD,
+         GAM, HLLC):
     """Advance the window [i0, i1) x [j0, j1) by dt, writing the new state to hn, hun, hvn.
 
-    ``bufs`` is per-block scratch of shape (nblocks, 2, 4, ny); ``red`` receives one row
+    ``bufs`` (nblocks, 2, 4, ny) and ``prim`` (nblocks, 2, 3, ny) are per-block scratch for
+    two rows of x-face fluxes and of primitives (u, v, c); ``red`` receives one row
     of reductions per block (wet bounding box, largest speed, moving/changed flags,
     first bad cell, boundary outflow volume [m^3]).  Returns the number of blocks used.
     """
@@ -191,33 +185,59 @@ def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE,
         out = 0.0
         smax = 0.0
         cur = 0
-        # Rows ib0-1 .. ib1-1: each computes the x-face above it (i + 1/2) once; the first
-        # one only provides the left face of row ib0.  One call site per face kind keeps
-        # the compiled code small.
+        gp = p[P_GP]
+        inv_dx = 1.0 / p[P_DX]
+        drive = p[P_TAN] if SLOPE else 0.0
+        mus = p[P_MU]
+        hdry = p[P_HDRY]
+        hthin = p[P_HTHIN]
+        jlo = max(j0 - 1, 0)
+        jhi = min(j1 + 1, ny)
+        # primitives (u, v, c) of row ib0 - 1 (the ghost row copies row 0)
+        primitives(h, hu, hv, max(ib0 - 1, 0), jlo, jhi, gp, prim[b, cur])
+        # Rows ib0-1 .. ib1-1: each computes the primitives of the row above it and the
+        # x-face between them (i + 1/2) once; the first one only provides the face below
+        # row ib0.  One call site per face kind keeps the compiled code small.
         for i in range(ib0 - 1, ib1):
             nxt = 1 - cur
+            lo = bufs[b, cur]  # fluxes through the face below row i (i - 1/2)
+            up = bufs[b, nxt]  # ... and above it (i + 1/2), computed now
+            pc = prim[b, cur]  # primitives of row i
+            pn = prim[b, nxt]  # ... and of row i + 1
+            ic = max(i, 0)
+            inx = min(i + 1, nx - 1)  # transmissive: the ghost row copies row nx - 1
+            primitives(h, hu, hv, inx, jlo, jhi, gp, pn)
             for j in range(j0, j1):
-                fh, fnl, fnr, ft, s = xface(h, hu, hv, i + 1, j, nx, p, SLOPE, HOLD, GAM, HLLC)
+                fh, fnl, fnr, ft, s = face(h[ic, j], pc[0, j], pc[1, j], pc[2, j],
+                                           h[inx, j], pn[0, j], pn[1, j], pn[2, j],
+                                           gp, p[P_G1], p[P_G2], drive, mus, inv_dx, hdry,
+                                           hthin, HOLD, GAM, HLLC)
                 if s > smax:
                     smax = s
-                bufs[b, nxt, 0, j] = fh
-                bufs[b, nxt, 1, j] = fnl
-                bufs[b, nxt, 2, j] = fnr
-                bufs[b, nxt, 3, j] = ft
+                up[0, j] = fh
+                up[1, j] = fnl
+                up[2, j] = fnr
+                up[3, j] = ft
             if i < ib0:
                 cur = nxt
                 continue
             if i == 0:
                 for j in range(j0, j1):
-                    out -= bufs[b, cur, 0, j] * face_len_dt
+                    out -= lo[0, j] * face_len_dt
             if i == nx - 1:
                 for j in range(j0, j1):
-                    out += bufs[b, nxt, 0, j] * face_len_dt
+                    out += up[0, j] * face_len_dt
             gh_b = 0.0
             gnr_b = 0.0
             gt_b = 0.0
             for j in range(j0 - 1, j1):
-                gh_t, gnl_t, gnr_t, gt_t, s = yface(h, hu, hv, i, j + 1, ny, p, HOLD, GAM, HLLC)
+                # y-face between columns j and j + 1 (transmissive ghosts at 0 and ny)
+                jl = max(j, 0)
+                jr = min(j + 1, ny - 1)
+                gh_t, gnl_t, gnr_t, gt_t, s = face(h[i, jl], pc[1, jl], pc[0, jl], pc[2, jl],
+                                                   h[i, jr], pc[1, jr], pc[0, jr], pc[2, jr],
+                                                   gp, p[P_G3], p[P_G2], 0.0, mus, inv_dx,
+                                                   hdry, hthin, HOLD, GAM, HLLC)
                 if s > smax:
                     smax = s
                 if j + 1 == 0:
@@ -226,9 +246,9 @@ def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE,
                     out += gh_t * face_len_dt
                 if j >= j0:
                     h0 = h[i, j]
-                    dh = (bufs[b, nxt, 0, j] - bufs[b, cur, 0, j]) + (gh_t - gh_b)
-                    dmx = (bufs[b, nxt, 1, j] - bufs[b, cur, 2, j]) + (gt_t - gt_b)
-                    dmy = (bufs[b, nxt, 3, j] - bufs[b, cur, 3, j]) + (gnl_t - gnr_b)
+                    dh = (up[0, j] - lo[0, j]) + (gh_t - gh_b)
+                    dmx = (up[1, j] - lo[2, j]) + (gt_t - gt_b)
+                    dmy = (up[3, j] - lo[3, j]) + (gnl_t - gnr_b)
                     hnew = h0 - r * dh
                     mx = hu[i, j] - r * dmx
                     my = hv[i, j] - r * dmy
@@ -347,6 +367,7 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
         nx, ny = h.shape
         nb_max = 4 * nthreads + 0 * len(SOURCE_KEY)
         bufs = np.empty((nb_max, 2, 4, ny))
+        prim = np.empty((nb_max, 2, 3, ny))
         red = np.empty((nb_max, _NRED))
         cell_updates = 0
         outflow = 0.0
@@ -383,8 +404,8 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
             nb = 0
             smax = 0.0
             for attempt in range(2):
-                nb = step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, red, FRIC, SLOPE,
-                          HOLD, GAM, HLLC)
+                nb = step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, prim, red, FRIC,
+                          SLOPE, HOLD, GAM, HLLC)
                 cell_updates += (i1 - i0) * (j1 - j0)
                 smax = 0.0
                 for b in range(nb):
