@@ -80,18 +80,16 @@ def face(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t, drive, mus, inv_d
                 return 0.0, 0.0, 0.0, 0.0, 0.0
             if abs((hL - hR) * inv_dx + drive) <= mus:
                 return 0.0, 0.5 * gp * hL * hL, 0.5 * gp * hR * hR, 0.0, 0.0
-    if GAM:
-        if hL < hthin or hR < hthin:
-            # Shape factors act only where the layer is thick: at a thin front the
-            # upwind momentum flux gam h u^2 would hand each newly wetted cell gam times
-            # the velocity of the one behind it (a runaway); plug flow (gam = 1) at the tip
-            # is also what Hogg & Pritchard (2004) argue the front condition needs.
-            fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, 1.0, 1.0, HLLC)
-        else:
-            fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t,
-                                        HLLC)
-    else:
-        fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, 1.0, 1.0, HLLC)
+    gn = 1.0
+    gt = 1.0
+    if GAM and hL >= hthin and hR >= hthin:
+        # Shape factors act only where the layer is thick: at a thin front the upwind
+        # momentum flux gam h u^2 would hand each newly wetted cell gam times the velocity
+        # of the one behind it (a runaway); plug flow (gam = 1) at the tip is also what
+        # Hogg & Pritchard (2004) argue the front condition needs.
+        gn = gam_n
+        gt = gam_t
+    fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gn, gt, HLLC)
     return fh, fn, fn, ft, s
 
 
