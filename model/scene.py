@@ -168,6 +168,8 @@ class Outputs:
 
 # --------------------------------------------------------------------------- the scene
 SCHEMES = ("hllc", "hll")
+#: Spatial/temporal orders of accuracy the solver offers (see :class:`Scene`).
+ORDERS = (1,)
 
 
 @dataclass(frozen=True)
@@ -201,6 +203,8 @@ class Scene:
         release height.  Relative, never an absolute length; no mass is ever removed.
     scheme : str
         Riemann solver: "hllc" (default) or "hll".
+    order : int
+        1: first-order Godunov (the paper's scheme).  Values in :data:`ORDERS`.
     active_window : bool
         Step only the bounding box of the material plus a margin (True) or every cell.
     stop_on_arrest : bool
@@ -229,6 +233,7 @@ class Scene:
     film_depth: float = 0.0
     dry_fraction: float = 1e-10
     scheme: str = "hllc"
+    order: int = 1
     active_window: bool = True
     stop_on_arrest: bool = True
     stop_on_outflow: bool = True
@@ -251,6 +256,8 @@ class Scene:
             )
         if self.scheme not in SCHEMES:
             problems.append(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
+        if self.order not in ORDERS:
+            problems.append(f"order must be one of {ORDERS}, got {self.order!r}")
         if len(self.gamma) != 3 or any(not (gi >= 1.0) for gi in self.gamma):
             problems.append(f"shape factors must be three numbers >= 1, got {self.gamma!r}")
         if not self.releases:
