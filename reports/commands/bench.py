@@ -20,6 +20,14 @@ def register(sub) -> None:
     p.add_argument("--threads", default="1,2", help="thread counts, comma-separated (1,2)")
     p.add_argument("--repeat", type=int, default=3, help="timed repetitions (median reported)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--peer", choices=("pyclaw",), default=None,
+                   help="instead, run the same frictionless radial dam break (800 x 480, "
+                        "dx 2.5 mm, r0 5 cm, h0 4.3 cm, dry flat bed) in slumplab and in "
+                        "PyClaw (the optional 'peer' extra: clawpack, needs gfortran) and "
+                        "compare throughput, time to solution and the answers; slumplab "
+                        "uses the largest of --threads, PyClaw runs serially")
+    p.add_argument("--peer-time", type=float, default=None, metavar="SECONDS",
+                   help="final time of the --peer workload (default 0.2 s)")
     p.set_defaults(func=run)
 
 
@@ -47,6 +55,8 @@ def wet_scene():
 
 
 def run(args) -> int:
+    if getattr(args, "peer", None):
+        return run_peer(args)
     import numba
 
     from model import compile_kernels, simulate
@@ -100,4 +110,47 @@ def run(args) -> int:
                   f"  (compile/load {c['compile_s']:.2f} s, {c['steps']} steps, "
                   f"{c['cells_per_step']:.0f} cells/step, {c['mcups']:.1f} Mcups, "
                   f"t_arrest {c['arrest_time_s']:.3f} s)")
+    return 0
+
+
+def run_peer(args) -> int:
+    """``slumplab bench --peer pyclaw``: the peer comparison of :mod:`reports.peer`."""
+    from ..cli import UsageError
+    from ..peer import PEER_T_FINAL, PeerUnavailable, compare
+
+    threads = max([int(t) for t in args.threads.split(",") if t.strip()] or [2])
+    t_final = PEER_T_FINAL if args.peer_time is None else args.peer_time
+    if not (t_final > 0 and math.isfinite(t_final)):
+        raise UsageError(f"--peer-time must be a positive number of seconds, got {t_final!r}")
+    try:
+        out = compare(t_final=t_final, threads=threads, repeat=args.repeat)
+    except PeerUnavailable as exc:
+        raise UsageError(str(exc)) from None
+    out["machine"] = f"{platform.machine()} {platform.processor() or ''}".strip()
+    out["cpus"] = __import__("os").cpu_count()
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    full, win, peer = out["full_grid"], out["windowed"], out["pyclaw"]
+    print(f"slumplab bench --peer pyclaw on {out['machine']} ({out['cpus']} CPUs): "
+          f"{out['workload']}")
+    print(f"  grid {out['nx']} x {out['ny']} cells, dx {out['dx_m'] * 1e3:g} mm, to "
+          f"t = {out['t_final_s']:g} s; wall times are medians of {out['repeat']} run(s)")
+    rows = (
+        (f"slumplab, {out['slumplab_threads']} threads, whole grid", full, ""),
+        (f"slumplab, {out['slumplab_threads']} threads, active window", win, ""),
+        (f"PyClaw {out['clawpack']} sw_aug_2D, serial", peer,
+         f", {peer['attempts'] - peer['steps']} rejected"),
+    )
+    for label, r, extra in rows:
+        print(f"  {label:38s} {r['wall_s']:8.3f} s  {r['steps']:5d} steps{extra}  "
+              f"{r['cups'] / 1e6:7.2f} M cell updates/s")
+    print(f"  throughput, whole grid stepped (first order both): slumplab / PyClaw = "
+          f"{out['throughput_ratio']:.2f}x  (target >= 3x; measured, not asserted)")
+    print(f"  time to solution, slumplab active window: PyClaw / slumplab = "
+          f"{out['ratio']:.1f}x  (target >= 20x; measured, not asserted)")
+    print(f"  depth difference (active-window answer vs PyClaw): mean |dh| over the plane "
+          f"{out['depth_l1_difference_m']:.3e} m, {out['depth_l1_relative'] * 100:.2f} % of the "
+          f"released volume, max {out['depth_max_difference_m']:.3e} m "
+          f"(whole-grid answer: {out['depth_l1_difference_full_grid_m']:.3e} m)")
     return 0
