@@ -169,7 +169,7 @@ class Outputs:
 # --------------------------------------------------------------------------- the scene
 SCHEMES = ("hllc", "hll")
 #: Spatial/temporal orders of accuracy the solver offers (see :class:`Scene`).
-ORDERS = (1,)
+ORDERS = (1, 2)
 
 
 @dataclass(frozen=True)
@@ -204,7 +204,9 @@ class Scene:
     scheme : str
         Riemann solver: "hllc" (default) or "hll".
     order : int
-        1: first-order Godunov (the paper's scheme).  Values in :data:`ORDERS`.
+        1: first-order Godunov (the paper's scheme); 2: MUSCL reconstruction of (h, u, v)
+        with minmod slopes (zero next to a dry cell, so fronts stay sharp and depths
+        non-negative) and Heun's method (SSP-RK2).  Values in :data:`ORDERS`.
     active_window : bool
         Step only the bounding box of the material plus a margin (True) or every cell.
     stop_on_arrest : bool

@@ -133,8 +133,8 @@ class SimulationResult:
         return self.cell_updates / self.steps if self.steps else 0.0
 
 
-def kernel_flags(scene: Scene) -> tuple[int, bool, bool, bool]:
-    """The compile-time specialisation a scene calls for: (friction, slope, gamma, hllc)."""
+def kernel_flags(scene: Scene) -> tuple[int, bool, bool, bool, int]:
+    """The compile-time specialisation a scene calls for: (friction, slope, gamma, hllc, order)."""
     fr = scene.friction
     if isinstance(fr, Frictionless):
         kind = ks.FRICTIONLESS
@@ -144,7 +144,8 @@ def kernel_flags(scene: Scene) -> tuple[int, bool, bool, bool]:
         kind = ks.MU_I
     else:  # pragma: no cover - Scene validates
         raise TypeError(fr)
-    return kind, scene.slope != 0.0, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc"
+    return (kind, scene.slope != 0.0, any(g != 1.0 for g in scene.gamma),
+            scene.scheme == "hllc", scene.order)
 
 
 def kernel_parameters(scene: Scene) -> np.ndarray:
@@ -185,7 +186,8 @@ def compile_kernels(scene: Scene) -> float:
     # a tiny run forces compilation of every function with the real argument types
     tiny = Scene(dx=scene.dx, nx=4, ny=4, slope=scene.slope, friction=scene.friction,
                  releases=(_tiny_release(),), grain_diameter=scene.grain_diameter,
-                 gamma=scene.gamma, cfl=scene.cfl, scheme=scene.scheme, t_max=1e-3,
+                 gamma=scene.gamma, cfl=scene.cfl, scheme=scene.scheme, order=scene.order,
+                 t_max=1e-3,
                  max_steps=2, stop_on_outflow=False)
     _run(tiny, None, compile_only=True)
     return time.perf_counter() - t0
@@ -205,8 +207,10 @@ def _window(h: np.ndarray, scene: Scene) -> np.ndarray:
     wet_j = np.flatnonzero(h.any(axis=0))
     if wet_i.size == 0:
         return np.array([0, 1, 0, 1], dtype=np.int64)
+    m = scene.order  # material moves at most one cell per stage
     return np.array(
-        [max(wet_i[0] - 1, 0), min(wet_i[-1] + 2, nx), max(wet_j[0] - 1, 0), min(wet_j[-1] + 2, ny)],
+        [max(wet_i[0] - m, 0), min(wet_i[-1] + 1 + m, nx), max(wet_j[0] - m, 0),
+         min(wet_j[-1] + 1 + m, ny)],
         dtype=np.int64,
     )
 

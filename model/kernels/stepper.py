@@ -94,6 +94,54 @@ def face(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t, drive, mus, inv_d
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def minmod(a, b):
+    """The smaller of two slopes of one sign, else 0 (odd: minmod(-b, -a) = -minmod(a, b))."""
+    if a > 0.0 and b > 0.0:
+        return min(a, b)
+    if a < 0.0 and b < 0.0:
+        return max(a, b)
+    return 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def half_slopes(hm, um, vm, h0, u0, v0, hp, up, vp, hdry):
+    """Half of the minmod-limited slopes of (h, u, v) across a cell (MUSCL).
+
+    Zero next to a cell below the dry threshold: the reconstruction is first order at a
+    front, which keeps the front sharp and the reconstructed depths non-negative (minmod
+    never leaves the range of the neighbours).
+    """
+    if hm < hdry or h0 < hdry or hp < hdry:
+        return 0.0, 0.0, 0.0
+    return (0.5 * minmod(h0 - hm, hp - h0), 0.5 * minmod(u0 - um, up - u0),
+            0.5 * minmod(v0 - vm, vp - v0))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def face2(hcL, ucL, vcL, hcR, ucR, vcR, hL, unL, utL, hR, unR, utR, gp, gam_n, gam_t, drive,
+          mus, inv_dx, hdry, hthin, HOLD, GAM, HLLC):
+    """Second-order face flux: rest and hold are judged on the cells (``hc*``, ``uc*``,
+    ``vc*``), the flux is computed from the reconstructed face states (``h*``, ``un*``,
+    ``ut*``), so a resting deposit is held exactly as in the first-order scheme."""
+    if hcL < hdry and hcR < hdry:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    if HOLD:
+        if ucL == 0.0 and vcL == 0.0 and ucR == 0.0 and vcR == 0.0:
+            if hcL == 0.0 and hcR == 0.0:
+                return 0.0, 0.0, 0.0, 0.0, 0.0
+            if abs((hcL - hcR) * inv_dx + drive) <= mus:
+                return 0.0, 0.5 * gp * hcL * hcL, 0.5 * gp * hcR * hcR, 0.0, 0.0
+    gn = 1.0
+    gt = 1.0
+    if GAM and hcL >= hthin and hcR >= hthin:
+        gn = gam_n
+        gt = gam_t
+    fh, fn, ft, s = face_flux_c(hL, unL, utL, math.sqrt(gp * hL), hR, unR, utR,
+                                math.sqrt(gp * hR), gp, gn, gt, HLLC)
+    return fh, fn, fn, ft, s
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def primitives(h, hu, hv, i, jlo, jhi, gp, out):
     """Velocities and sound speed of row i, cells jlo..jhi-1, into out[0..2] (0 where dry)."""
     for j in range(jlo, jhi):
@@ -152,12 +200,19 @@ def relax(hnew, mx, my, dt, p, FRIC, SLOPE):
     return mx * f, my * f
 
 @njit(cache=True, inline="always", error_model="numpy")
-def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, prim, red, FRIC, SLOPE, HOLD,
-         GAM, HLLC):
+def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, bufs, prim, red,
+         FRIC, SLOPE, HOLD, GAM, HLLC):
     """Advance the window [i0, i1) x [j0, j1) by dt, writing the new state to hn, hun, hvn.
 
-    ``bufs`` (nblocks, 2, 4, ny) and ``prim`` (nblocks, 2, 3, ny) are per-block scratch for
-    two rows of x-face fluxes and of primitives (u, v, c); ``red`` receives one row
+    With ``wb = 0`` the new state is ``q* = q - dt L(q)`` (then source and friction); with
+    ``wb = 1/2`` it is ``(q_b + q*) / 2``, the second stage of Heun's method (SSP-RK2) with
+    ``q_b = (hb, hub, hvb)`` the state at the start of the step.  Reductions (depth change,
+    boundary outflow, which is weighted by ``1 - wb`` as the stage's share) refer to the
+    written state and ``q_b``.  ``1`` 2 reconstructs face states with minmod-limited
+    slopes (MUSCL); ``1`` 1 uses the cell values.
+
+    ``bufs`` (nblocks, 2, 4, ny) and ``prim`` (nblocks, 4, 3, ny) are per-block scratch for
+    two rows of x-face fluxes and four rows of primitives (u, v, c); ``red`` receives one row
     of reductions per block (wet bounding box, largest speed, moving/changed flags,
     first bad cell, boundary outflow volume [m^3]).  Returns the number of blocks used.
     """
@@ -191,20 +246,26 @@ def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, prim, red, FRIC, 
         hthin = p[P_HTHIN]
         jlo = max(j0 - 1, 0)
         jhi = min(j1 + 1, ny)
-        # primitives (u, v, c) of row ib0 - 1 (the ghost row copies row 0)
-        primitives(h, hu, hv, max(ib0 - 1, 0), jlo, jhi, gp, prim[b, cur])
-        # Rows ib0-1 .. ib1-1: each computes the primitives of the row above it and the
-        # x-face between them (i + 1/2) once; the first one only provides the face below
-        # row ib0.  One call site per face kind keeps the compiled code small.
+        # primitives (u, v, c) of the rows below the block (ghost rows copy row 0), in a
+        # ring of four slots indexed by row % 4
+        for rr in range(ib0 - 1, ib0 + 1 - 1):
+            primitives(h, hu, hv, min(max(rr, 0), nx - 1), jlo, jhi, gp, prim[b, rr % 4])
+        # Rows ib0-1 .. ib1-1: each computes the primitives of the row 1 above it and
+        # the x-face i + 1/2 once; the first one only provides the face below row ib0.
+        # One call site per face kind keeps the compiled code small.
         for i in range(ib0 - 1, ib1):
             nxt = 1 - cur
             lo = bufs[b, cur]  # fluxes through the face below row i (i - 1/2)
             up = bufs[b, nxt]  # ... and above it (i + 1/2), computed now
-            pc = prim[b, cur]  # primitives of row i
-            pn = prim[b, nxt]  # ... and of row i + 1
+            pc = prim[b, i % 4]  # primitives of row i
+            pn = prim[b, (i + 1) % 4]  # ... and of row i + 1
             ic = max(i, 0)
             inx = min(i + 1, nx - 1)  # transmissive: the ghost row copies row nx - 1
-            primitives(h, hu, hv, inx, jlo, jhi, gp, pn)
+            primitives(h, hu, hv, min(i + 1, nx - 1), jlo, jhi, gp, prim[b, (i + 1) % 4])
+            pm = prim[b, (i - 1) % 4]  # row i - 1 (used by 1 2)
+            pnn = prim[b, (i + 2) % 4]  # row i + 2 (used by 1 2)
+            im = min(max(i - 1, 0), nx - 1)
+            inn = min(i + 2, nx - 1)
             for j in range(j0, j1):
                 fh, fnl, fnr, ft, s = face(h[ic, j], pc[0, j], pc[1, j], pc[2, j],
                                            h[inx, j], pn[0, j], pn[1, j], pn[2, j],
@@ -243,14 +304,14 @@ def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, prim, red, FRIC, 
                 if j + 1 == ny:
                     out += gh_t * face_len_dt
                 if j >= j0:
-                    h0 = h[i, j]
                     dh = (up[0, j] - lo[0, j]) + (gh_t - gh_b)
                     dmx = (up[1, j] - lo[2, j]) + (gt_t - gt_b)
                     dmy = (up[3, j] - lo[3, j]) + (gnl_t - gnr_b)
-                    hnew = h0 - r * dh
+                    hnew = h[i, j] - r * dh
                     mx = hu[i, j] - r * dmx
                     my = hv[i, j] - r * dmy
                     mx, my = relax(hnew, mx, my, dt, p, FRIC, SLOPE)
+                    h0 = hb[i, j]
                     hn[i, j] = hnew
                     hun[i, j] = mx
                     hvn[i, j] = my
@@ -293,6 +354,176 @@ def step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, prim, red, FRIC, 
     return nb
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def step2(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, bufs, prim, red,
+         FRIC, SLOPE, HOLD, GAM, HLLC):
+    """:func:`step` with MUSCL face states (minmod-limited slopes of h, u, v; first order
+    next to a dry cell); used for both stages of Heun's method."""
+    nx, ny = h.shape
+    r = dt / p[P_DX]
+    face_len_dt = dt * p[P_DX]
+    nrows = i1 - i0
+    nb_max = bufs.shape[0]
+    bsize = (nrows + nb_max - 1) // nb_max
+    nb = (nrows + bsize - 1) // bsize
+    for b in prange(nb):
+        ib0 = i0 + b * bsize
+        ib1 = min(ib0 + bsize, i1)
+        imin = nx
+        imax = -1
+        jmin = ny
+        jmax = -1
+        amax = 0.0
+        moving = 0.0
+        changed = 0.0
+        bad_i = -1.0
+        bad_j = -1.0
+        out = 0.0
+        smax = 0.0
+        cur = 0
+        gp = p[P_GP]
+        inv_dx = 1.0 / p[P_DX]
+        drive = p[P_TAN] if SLOPE else 0.0
+        mus = p[P_MU]
+        hdry = p[P_HDRY]
+        hthin = p[P_HTHIN]
+        jlo = max(j0 - 2, 0)
+        jhi = min(j1 + 2, ny)
+        # primitives (u, v, c) of the rows below the block (ghost rows copy row 0), in a
+        # ring of four slots indexed by row % 4
+        for rr in range(ib0 - 2, ib0 + 2 - 1):
+            primitives(h, hu, hv, min(max(rr, 0), nx - 1), jlo, jhi, gp, prim[b, rr % 4])
+        # Rows ib0-1 .. ib1-1: each computes the primitives of the row 2 above it and
+        # the x-face i + 1/2 once; the first one only provides the face below row ib0.
+        # One call site per face kind keeps the compiled code small.
+        for i in range(ib0 - 1, ib1):
+            nxt = 1 - cur
+            lo = bufs[b, cur]  # fluxes through the face below row i (i - 1/2)
+            up = bufs[b, nxt]  # ... and above it (i + 1/2), computed now
+            pc = prim[b, i % 4]  # primitives of row i
+            pn = prim[b, (i + 1) % 4]  # ... and of row i + 1
+            ic = max(i, 0)
+            inx = min(i + 1, nx - 1)  # transmissive: the ghost row copies row nx - 1
+            primitives(h, hu, hv, min(i + 2, nx - 1), jlo, jhi, gp, prim[b, (i + 2) % 4])
+            pm = prim[b, (i - 1) % 4]  # row i - 1 (used by 2 2)
+            pnn = prim[b, (i + 2) % 4]  # row i + 2 (used by 2 2)
+            im = min(max(i - 1, 0), nx - 1)
+            inn = min(i + 2, nx - 1)
+            for j in range(j0, j1):
+                dhl, dul, dvl = half_slopes(h[im, j], pm[0, j], pm[1, j],
+                                            h[ic, j], pc[0, j], pc[1, j],
+                                            h[inx, j], pn[0, j], pn[1, j], hdry)
+                dhr, dur, dvr = half_slopes(h[ic, j], pc[0, j], pc[1, j],
+                                            h[inx, j], pn[0, j], pn[1, j],
+                                            h[inn, j], pnn[0, j], pnn[1, j], hdry)
+                fh, fnl, fnr, ft, s = face2(
+                    h[ic, j], pc[0, j], pc[1, j], h[inx, j], pn[0, j], pn[1, j],
+                    h[ic, j] + dhl, pc[0, j] + dul, pc[1, j] + dvl,
+                    h[inx, j] - dhr, pn[0, j] - dur, pn[1, j] - dvr,
+                    gp, p[P_G1], p[P_G2], drive, mus, inv_dx, hdry, hthin, HOLD, GAM, HLLC)
+                if s > smax:
+                    smax = s
+                up[0, j] = fh
+                up[1, j] = fnl
+                up[2, j] = fnr
+                up[3, j] = ft
+            if i < ib0:
+                cur = nxt
+                continue
+            if i == 0:
+                for j in range(j0, j1):
+                    out -= lo[0, j] * face_len_dt
+            if i == nx - 1:
+                for j in range(j0, j1):
+                    out += up[0, j] * face_len_dt
+            gh_b = 0.0
+            gnr_b = 0.0
+            gt_b = 0.0
+            for j in range(j0 - 1, j1):
+                # y-face between columns j and j + 1 (transmissive ghosts at 0 and ny)
+                jl = max(j, 0)
+                jr = min(j + 1, ny - 1)
+                jm = max(j - 1, 0)
+                jp = min(j + 2, ny - 1)
+                dhl, dvl, dul = half_slopes(h[i, jm], pc[1, jm], pc[0, jm],
+                                            h[i, jl], pc[1, jl], pc[0, jl],
+                                            h[i, jr], pc[1, jr], pc[0, jr], hdry)
+                dhr, dvr, dur = half_slopes(h[i, jl], pc[1, jl], pc[0, jl],
+                                            h[i, jr], pc[1, jr], pc[0, jr],
+                                            h[i, jp], pc[1, jp], pc[0, jp], hdry)
+                gh_t, gnl_t, gnr_t, gt_t, s = face2(
+                    h[i, jl], pc[1, jl], pc[0, jl], h[i, jr], pc[1, jr], pc[0, jr],
+                    h[i, jl] + dhl, pc[1, jl] + dvl, pc[0, jl] + dul,
+                    h[i, jr] - dhr, pc[1, jr] - dvr, pc[0, jr] - dur,
+                    gp, p[P_G3], p[P_G2], 0.0, mus, inv_dx, hdry, hthin, HOLD, GAM, HLLC)
+                if s > smax:
+                    smax = s
+                if j + 1 == 0:
+                    out -= gh_t * face_len_dt
+                if j + 1 == ny:
+                    out += gh_t * face_len_dt
+                if j >= j0:
+                    dh = (up[0, j] - lo[0, j]) + (gh_t - gh_b)
+                    dmx = (up[1, j] - lo[2, j]) + (gt_t - gt_b)
+                    dmy = (up[3, j] - lo[3, j]) + (gnl_t - gnr_b)
+                    hnew = h[i, j] - r * dh
+                    mx = hu[i, j] - r * dmx
+                    my = hv[i, j] - r * dmy
+                    h0 = hb[i, j]
+                    if wb > 0.0:
+                        # second Heun stage: average with the step's start, then the source
+                        # and the Coulomb stop (eqs 11-12) once, on the combined state, with
+                        # the full dt (friction applied per stage would let the average of a
+                        # stopped and a moving stage creep on)
+                        hnew = wb * h0 + (1.0 - wb) * hnew
+                        mx = wb * hub[i, j] + (1.0 - wb) * mx
+                        my = wb * hvb[i, j] + (1.0 - wb) * my
+                        mx, my = relax(hnew, mx, my, dt, p, FRIC, SLOPE)
+                    elif hnew < hdry:
+                        mx = 0.0
+                        my = 0.0
+                    hn[i, j] = hnew
+                    hun[i, j] = mx
+                    hvn[i, j] = my
+                    if not (hnew >= 0.0 and math.isfinite(hnew) and math.isfinite(mx)
+                            and math.isfinite(my)):
+                        if bad_i < 0.0:
+                            bad_i = float(i)
+                            bad_j = float(j)
+                    elif hnew > 0.0:
+                        if i < imin:
+                            imin = i
+                        if i > imax:
+                            imax = i
+                        if j < jmin:
+                            jmin = j
+                        if j > jmax:
+                            jmax = j
+                        a = cell_speed(hnew, mx, my, p, GAM)
+                        if a > amax:
+                            amax = a
+                    if mx != 0.0 or my != 0.0:
+                        moving = 1.0
+                    if hnew != h0:
+                        changed = 1.0
+                gh_b = gh_t
+                gnr_b = gnr_t
+                gt_b = gt_t
+            cur = nxt
+        red[b, _IMIN] = imin
+        red[b, _IMAX] = imax
+        red[b, _JMIN] = jmin
+        red[b, _JMAX] = jmax
+        red[b, _AMAX] = amax
+        red[b, _MOVING] = moving
+        red[b, _CHANGED] = changed
+        red[b, _BAD_I] = bad_i
+        red[b, _BAD_J] = bad_j
+        red[b, _OUT] = out * (1.0 - wb) if wb > 0.0 else out
+        red[b, _SMAX] = smax
+    return nb
+
+
 def _source_key() -> str:
     """SHA-256 of the kernel modules' source text."""
     digest = hashlib.sha256()
@@ -303,7 +534,7 @@ def _source_key() -> str:
 
 
 @lru_cache(maxsize=None)
-def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
+def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool, order: int = 1):
     """Compile (or load from cache) the step kernel and run loop for one set of effects.
 
     Parameters
@@ -316,6 +547,9 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
         Some shape factor differs from 1.
     hllc : bool
         HLLC (True) or HLL (False) fluxes.
+    order : int
+        1: first-order Godunov; 2: MUSCL (minmod, first order at dry fronts) with Heun's
+        method (SSP-RK2).
 
     Returns
     -------
@@ -328,6 +562,7 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
     GAM = gamma
     HLLC = hllc
     HOLD = friction != FRICTIONLESS
+    ORDER = order
     # numba's on-disk cache keys a function on its own file and closure, not on the
     # functions it calls in other modules: a hash of the kernel sources in the closure
     # makes a change to any of them recompile.
@@ -365,7 +600,14 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
         nx, ny = h.shape
         nb_max = 4 * nthreads + 0 * len(SOURCE_KEY)
         bufs = np.empty((nb_max, 2, 4, ny))
-        prim = np.empty((nb_max, 2, 3, ny))
+        prim = np.empty((nb_max, 4, 3, ny))
+        # stage state of Heun's method (order 2); zero outside the window, like the others
+        if ORDER == 2:
+            h1 = np.zeros((nx, ny))
+        else:
+            h1 = np.zeros((1, 1))
+        hu1 = np.zeros_like(h1)
+        hv1 = np.zeros_like(h1)
         red = np.empty((nb_max, _NRED))
         cell_updates = 0
         outflow = 0.0
@@ -401,11 +643,27 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
             # one over the scheme's limit.
             nb = 0
             smax = 0.0
+            out_a = 0.0
             for attempt in range(2):
-                nb = step(h, hu, hv, hn, hun, hvn, i0, i1, j0, j1, dt, p, bufs, prim, red, FRIC,
-                          SLOPE, HOLD, GAM, HLLC)
-                cell_updates += (i1 - i0) * (j1 - j0)
                 smax = 0.0
+                if ORDER == 1:
+                    nb = step(h, hu, hv, hn, hun, hvn, h, hu, hv, 0.0, i0, i1, j0, j1, dt, p,
+                              bufs, prim, red, FRIC, SLOPE, HOLD, GAM, HLLC)
+                    cell_updates += (i1 - i0) * (j1 - j0)
+                else:  # Heun: q1 = q - dt L(q); q_new = (q + q1 - dt L(q1)) / 2
+                    out_a = 0.0
+                    for stage in range(2):  # one call site: the kernel is compiled once
+                        if stage == 0:
+                            sh, shu, shv, dh_, dhu, dhv, w = h, hu, hv, h1, hu1, hv1, 0.0
+                        else:
+                            sh, shu, shv, dh_, dhu, dhv, w = h1, hu1, hv1, hn, hun, hvn, 0.5
+                        nb = step2(sh, shu, shv, dh_, dhu, dhv, h, hu, hv, w, i0, i1, j0, j1,
+                                   dt, p, bufs, prim, red, FRIC, SLOPE, HOLD, GAM, HLLC)
+                        if stage == 0:
+                            for b in range(nb):
+                                smax = max(smax, red[b, _SMAX])
+                                out_a += 0.5 * red[b, _OUT]
+                    cell_updates += 2 * (i1 - i0) * (j1 - j0)
                 for b in range(nb):
                     smax = max(smax, red[b, _SMAX])
                 if attempt == 1 or not (dt * smax > courant_max * p[P_DX]):
@@ -418,7 +676,7 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
             jmax = -1
             moving = False
             changed = False
-            out = 0.0
+            out = out_a
             amax = smax
             for b in range(nb):
                 if red[b, _BAD_I] >= 0.0 and bad_i < 0:
@@ -442,11 +700,11 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool):
             if bad_i >= 0:
                 code = RUN_FAILED
                 break
-            if not full_window and imax >= 0:
-                win[0] = min(win[0], max(imin - 1, 0))
-                win[1] = max(win[1], min(imax + 2, nx))
-                win[2] = min(win[2], max(jmin - 1, 0))
-                win[3] = max(win[3], min(jmax + 2, ny))
+            if not full_window and imax >= 0:  # material moves <= 1 cell per stage
+                win[0] = min(win[0], max(imin - ORDER, 0))
+                win[1] = max(win[1], min(imax + 1 + ORDER, nx))
+                win[2] = min(win[2], max(jmin - ORDER, 0))
+                win[3] = max(win[3], min(jmax + 1 + ORDER, ny))
             if front.shape[0] > 0:
                 pos = -1.0
                 for i in range(win[1] - 1, win[0] - 1, -1):

@@ -79,10 +79,10 @@ def test_active_window_gives_the_same_answer_as_stepping_everything():
 
 
 def test_kernel_is_specialised_on_the_effects_called_for():
-    assert kernel_flags(_paper(0, Frictionless())) == (0, False, False, True)
-    assert kernel_flags(_paper(10, Coulomb(0.5))) == (1, True, False, True)
-    assert kernel_flags(_paper(10, MuI(0.4, 0.5), gamma=(1.25, 1.25, 1.25), scheme="hll")) \
-        == (2, True, True, False)
+    assert kernel_flags(_paper(0, Frictionless())) == (0, False, False, True, 1)
+    assert kernel_flags(_paper(10, Coulomb(0.5))) == (1, True, False, True, 1)
+    assert kernel_flags(_paper(10, MuI(0.4, 0.5), gamma=(1.25, 1.25, 1.25), scheme="hll",
+                               order=2)) == (2, True, True, False, 2)
 
 
 def test_front_series_only_when_asked():
