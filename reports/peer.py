@@ -273,8 +273,8 @@ def compare(t_final: float = PEER_T_FINAL, threads: int = 2, repeat: int = 1, **
 
     ``grid`` goes to :func:`peer_scene` (``nx``, ``ny``, ``dx``, ...).  slumplab is run
     with ``threads`` numba threads, whole grid and active window; PyClaw serially.
-    Wall times are medians of ``repeat`` runs.  Keys: ``full_grid`` and ``windowed``
-    (slumplab runs), ``pyclaw``, the ratios, the depth differences (against the windowed
+    Wall times are medians of ``repeat`` runs.  Keys: ``full_grid``, ``windowed`` and
+    ``windowed_1_thread`` (slumplab runs), ``pyclaw``, the ratios, the depth differences (against the windowed
     answer; the full-grid one is reported too), and the metadata.
     """
     import numba
@@ -302,10 +302,18 @@ def _compare(t_final: float, repeat: int, pyclaw_ver: str, grid: dict) -> dict:
 
     full = _median_run(lambda: run_slumplab(full_scene), repeat)
     win = _median_run(lambda: run_slumplab(windowed_scene), repeat)
+    # the active window on one thread as well: its small per-step work makes the
+    # threaded run sensitive to a core being busy elsewhere (reported, not the ratio)
+    n_threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        win1 = _median_run(lambda: run_slumplab(windowed_scene), repeat)
+    finally:
+        numba.set_num_threads(n_threads)
     peer = _median_run(lambda: run_pyclaw(windowed_scene), repeat)
 
     cells = windowed_scene.nx * windowed_scene.ny
-    for r in (full, win, peer):
+    for r in (full, win, win1, peer):
         r["cups"] = r["cell_updates"] / r["wall_s"]
     diff = depth_difference(win["h"], peer["h"], windowed_scene.dx)
     diff_full = depth_difference(full["h"], peer["h"], windowed_scene.dx)
@@ -321,7 +329,8 @@ def _compare(t_final: float, repeat: int, pyclaw_ver: str, grid: dict) -> dict:
         "slumplab_threads": numba.get_num_threads(), "pyclaw_threads": 1,
         "pyclaw_solver": "clawpack.riemann.sw_aug_2D (f-wave, order 1, unsplit, no transverse waves)",
         "clawpack": pyclaw_ver, "numba": numba.__version__,
-        "full_grid": strip(full), "windowed": strip(win), "pyclaw": strip(peer),
+        "full_grid": strip(full), "windowed": strip(win), "windowed_1_thread": strip(win1),
+        "pyclaw": strip(peer),
         # time to solution: slumplab with its active window against PyClaw
         "slumplab_wall_s": win["wall_s"],
         "pyclaw_wall_s": peer["wall_s"],
@@ -335,6 +344,7 @@ def _compare(t_final: float, repeat: int, pyclaw_ver: str, grid: dict) -> dict:
         "throughput_ratio": full["cups"] / peer["cups"],
         "throughput_ratio_is": "slumplab full-grid cell updates/s over PyClaw's",
         "full_grid_time_ratio": peer["wall_s"] / full["wall_s"],
+        "ratio_1_thread": peer["wall_s"] / win1["wall_s"],
         **diff,
         "depth_l1_difference_full_grid_m": diff_full["depth_l1_difference_m"],
         "targets": {"throughput_ratio_at_least": 3.0, "ratio_at_least": 20.0},

@@ -139,6 +139,7 @@ def run_peer(args) -> int:
     rows = (
         (f"slumplab, {out['slumplab_threads']} threads, whole grid", full, ""),
         (f"slumplab, {out['slumplab_threads']} threads, active window", win, ""),
+        ("slumplab, 1 thread, active window", out["windowed_1_thread"], ""),
         (f"PyClaw {out['clawpack']} sw_aug_2D, serial", peer,
          f", {peer['attempts'] - peer['steps']} rejected"),
     )
@@ -148,7 +149,8 @@ def run_peer(args) -> int:
     print(f"  throughput, whole grid stepped (first order both): slumplab / PyClaw = "
           f"{out['throughput_ratio']:.2f}x  (target >= 3x; measured, not asserted)")
     print(f"  time to solution, slumplab active window: PyClaw / slumplab = "
-          f"{out['ratio']:.1f}x  (target >= 20x; measured, not asserted)")
+          f"{out['ratio']:.1f}x  (target >= 20x; measured, not asserted); on 1 thread "
+          f"{out['ratio_1_thread']:.1f}x")
     print(f"  depth difference (active-window answer vs PyClaw): mean |dh| over the plane "
           f"{out['depth_l1_difference_m']:.3e} m, {out['depth_l1_relative'] * 100:.2f} % of the "
           f"released volume, max {out['depth_max_difference_m']:.3e} m "
