@@ -568,7 +568,6 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool, order: int 
     # makes a change to any of them recompile.
     SOURCE_KEY = _source_key()
 
-    @njit(cache=True, error_model="numpy")
     def max_speed(h, hu, hv, p):
         """Largest signal speed over the grid [m/s]."""
         nx, ny = h.shape
@@ -580,7 +579,6 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool, order: int 
                     a = s
         return a
 
-    @njit(cache=True, parallel=True, error_model="numpy")
     def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_steps, p,
             stop_on_arrest, stop_on_outflow, front_j, front_thr, front, nfront, nthreads):
         """Repeat :func:`step` until arrest, t_end, outflow, failure or max_steps.
@@ -727,4 +725,14 @@ def get_kernels(friction: int, slope: bool, gamma: bool, hllc: bool, order: int 
         return (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow,
                 nfront, bad_i, bad_j, dt, redone)
 
-    return step, run, max_speed
+    # Each variant gets its own name: numba names a compiled function's environment (where
+    # the constants of boxed return values live) after its qualified name, and two cached
+    # closures sharing one name would share one environment when both are loaded from the
+    # disk cache into a process (seen: 'NRT_adapt_ndarray_to_python: descr is NULL').
+    tag = f"f{friction}_s{int(slope)}_g{int(gamma)}_c{int(hllc)}_o{order}"
+    for fn in (max_speed, run):
+        fn.__name__ = f"{fn.__name__}_{tag}"
+        fn.__qualname__ = f"get_kernels.<locals>.{fn.__name__}"
+    max_speed = njit(cache=True, error_model="numpy")(max_speed)
+    run = njit(cache=True, parallel=True, error_model="numpy")(run)
+    return step if order == 1 else step2, run, max_speed
