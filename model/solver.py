@@ -16,7 +16,7 @@ import numpy as np
 from . import __version__
 from .initial import initial_state
 from .kernels import stepper as ks
-from .scene import Coulomb, Frictionless, MuI, Scene
+from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene
 
 #: Run statuses.
 ARRESTED = "arrested"
@@ -182,21 +182,12 @@ def compile_kernels(scene: Scene) -> float:
         Wall-clock seconds it took.
     """
     t0 = time.perf_counter()
-    step, run, max_speed = ks.get_kernels(*kernel_flags(scene))
-    # a tiny run forces compilation of every function with the real argument types
-    tiny = Scene(dx=scene.dx, nx=4, ny=4, slope=scene.slope, friction=scene.friction,
-                 releases=(_tiny_release(),), grain_diameter=scene.grain_diameter,
-                 gamma=scene.gamma, cfl=scene.cfl, scheme=scene.scheme, order=scene.order,
-                 t_max=1e-3,
-                 max_steps=2, stop_on_outflow=False)
+    # a tiny run of the same variant compiles every function with the real argument types
+    tiny = scene.with_(nx=4, ny=4, releases=(Box(0.0, 4 * scene.dx, 0.0, 4 * scene.dx, 1e-3),),
+                       film_depth=0.0, t_max=1e-3, max_steps=2, stop_on_outflow=False,
+                       outputs=Outputs())
     _run(tiny, None, compile_only=True)
     return time.perf_counter() - t0
-
-
-def _tiny_release():
-    from .scene import Box
-
-    return Box(0.0, 0.01, 0.0, 0.01, 1e-3)
 
 
 def _window(h: np.ndarray, scene: Scene) -> np.ndarray:
@@ -237,7 +228,7 @@ def simulate(scene: Scene, initial: tuple[np.ndarray, np.ndarray, np.ndarray] | 
 
 def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
     t_compile = time.perf_counter()
-    step, run, max_speed = ks.get_kernels(*kernel_flags(scene))
+    _, run, max_speed = ks.get_kernels(*kernel_flags(scene))
     p = kernel_parameters(scene)
     if initial is None:
         h, hu, hv = initial_state(scene)
