@@ -266,6 +266,55 @@ def scaling_plot(xs, ys, *, labels=None, fit=None, ax=None, xlabel="", ylabel=""
     return ax
 
 
+def error_vs_time(points, *, pareto=None, tolerance=None, ax=None, metric="", title=""):
+    """Error against wall time per scheme option, with the Pareto front (cost study).
+
+    Parameters
+    ----------
+    points : list of dict
+        Each ``{"scheme", "dx_m", "wall_time_s", "error"}``: wall time [s], relative error
+        [-], grid spacing [m].  One line per scheme, through its grid spacings.
+    pareto : list of dict, optional
+        The non-dominated points (same keys), drawn as a black step line.
+    tolerance : float, optional
+        Relative tolerance [-], drawn as a horizontal line.
+    metric : str
+        Name of the error measure (axis label).
+    """
+    ax = _ax(ax)
+    pts = [p for p in points if p.get("error") is not None and p.get("wall_time_s") is not None
+           and p["error"] > 0 and p["wall_time_s"] > 0
+           and math.isfinite(p["error"]) and math.isfinite(p["wall_time_s"])]
+    schemes = sorted({p["scheme"] for p in pts})
+    colors = matplotlib.colormaps["tab10"](np.arange(max(len(schemes), 1)) % 10)
+    for color, sch in zip(colors, schemes):
+        mine = sorted((p for p in pts if p["scheme"] == sch), key=lambda p: -p["dx_m"])
+        ax.loglog([p["wall_time_s"] for p in mine], [p["error"] for p in mine], "o-",
+                  color=color, ms=4, label=sch)
+        for p in mine:
+            ax.annotate(f"{p['dx_m'] * 1e3:g}", (p["wall_time_s"], p["error"]), fontsize=6,
+                        xytext=(3, 3), textcoords="offset points", color=color)
+    front = [p for p in (pareto or []) if p.get("error") and p.get("wall_time_s")
+             and p["error"] > 0 and p["wall_time_s"] > 0]
+    if front:
+        front = sorted(front, key=lambda p: p["wall_time_s"])
+        ax.step([p["wall_time_s"] for p in front], [p["error"] for p in front], where="post",
+                color="k", lw=1.0, ls="--", label="Pareto front")
+        ax.loglog([p["wall_time_s"] for p in front], [p["error"] for p in front], "s",
+                  mfc="none", mec="k", ms=7)
+    if tolerance is not None and math.isfinite(tolerance) and tolerance > 0:
+        ax.axhline(tolerance, color="crimson", lw=0.8, ls=":", label=f"tolerance {tolerance:g}")
+    ax.set_xlabel("wall time [s]")
+    ax.set_ylabel(f"relative error {metric}".strip())
+    if title:
+        ax.set_title(title)
+    if not pts:
+        ax.text(0.5, 0.5, "no finite errors", ha="center", va="center", transform=ax.transAxes)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper right")
+    return ax
+
+
 def to_png_base64(fig) -> str:
     """A figure as base64 PNG text."""
     buf = io.BytesIO()
@@ -281,4 +330,5 @@ def new_figure(ncols=1, figsize=None):
 
 
 __all__ = ["style", "deposit_contours", "centreline_profile", "front_series", "runout_vs_mass",
-           "aspect_vs_slope", "error_heatmap", "scaling_plot", "to_png_base64", "new_figure"]
+           "aspect_vs_slope", "error_heatmap", "scaling_plot", "to_png_base64", "new_figure",
+           "error_vs_time"]

@@ -131,4 +131,37 @@ def render_html(result, figures=None, *, title="slumplab validate", meta=None) -
     return "\n".join(p)
 
 
-__all__ = ["render_html", "esc"]
+def study_tables_html(cost=None, stability=None) -> str:
+    """HTML fragment with the tables of a cost and/or a stability study (their JSON dicts),
+    for inclusion in a report page; empty string when neither is given."""
+    out = []
+    if cost:
+        out.append("<h2>Accuracy against cost</h2>")
+        cheap = []
+        for m, v in cost.get("cheapest", {}).items():
+            st = v.get("setting") or {}
+            cheap.append([m, v.get("tolerance"), st.get("scheme", "none"),
+                          st.get("dx_m"), st.get("wall_time_s"), st.get("error")])
+        out.append(_table(["metric", "tolerance", "scheme", "dx [m]", "total wall [s]",
+                           "worst error"], cheap))
+        oo = cost.get("observed_order", {})
+        metrics = sorted({m for v in oo.values() for m in v})
+        out.append(_table(["case (observed order)", *metrics],
+                          [[c, *[v.get(m) for m in metrics]] for c, v in oo.items()]))
+        if cost.get("effects"):
+            out.append(_table(["effect", "with", "without", "ratio total", "ratio per cell"],
+                              [[e["effect"], e["with"], e["without"], e["ratio_total"],
+                                e["ratio_per_cell"]] for e in cost["effects"]]))
+    if stability:
+        verdict = "all clean" if stability.get("all_clean") else "NOT all clean"
+        out.append(f"<h2>Stability of hard cases: {esc(verdict)}</h2>")
+        out.append(_table(["case", "status", "min depth [m]", "finite", "mass rel. error",
+                           "wall time [s]", "clean"],
+                          [[r["case"], r["status"], r.get("min_depth_m"), r.get("finite"),
+                            r.get("mass_relative_error"), r.get("wall_time_s"),
+                            "pass" if r.get("clean") else "fail"]
+                           for r in stability.get("rows", [])], verdict_col=6))
+    return "\n".join(out)
+
+
+__all__ = ["render_html", "esc", "study_tables_html"]

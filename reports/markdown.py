@@ -82,4 +82,70 @@ def render_markdown(result, *, title="slumplab validate", meta=None) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["render_markdown"]
+def _mm(dx) -> str:
+    return "" if dx is None else f"{dx * 1e3:g} mm"
+
+
+def cost_study_markdown(study: dict, *, level: int = 2) -> str:
+    """A Markdown section of an accuracy-against-cost study (the dict of
+    ``validation.studies.cost.CostStudy.as_dict`` or its saved JSON)."""
+    h = "#" * level
+    info = study.get("info", {})
+    lines = [f"{h} Accuracy against cost", ""]
+    if info:
+        lines.append(f"- Grid spacings: {', '.join(_mm(d) for d in info.get('spacings_m', []))}; "
+                     f"schemes: {', '.join(info.get('schemes', []))}; numba threads: "
+                     f"{info.get('numba_threads')}")
+        lines.append(f"- Errors: {_cell(info.get('errors'))}")
+        lines.append(f"- Timing: {_cell(info.get('timing'))}")
+        lines.append("")
+    metrics = [m for m in ("l1_depth", "front", "x_d", "h_inf", "aspect_ratio")
+               if any(r.get(m) is not None for r in study.get("rows", []))]
+    lines += _table(["case", "scheme", "dx", "wall time [s]", *metrics],
+                    [[r["case"], r["scheme"], _mm(r["dx_m"]), r["wall_time_s"],
+                      *[r.get(m) for m in metrics]] for r in study.get("rows", [])])
+    lines += ["", f"{h}# Observed order (reference scheme {info.get('reference_scheme', '')})", ""]
+    oo = study.get("observed_order", {})
+    lines += _table(["case", *metrics], [[c, *[v.get(m) for m in metrics]] for c, v in oo.items()])
+    lines += ["", f"{h}# Cost law: wall time proportional to dx^-p", ""]
+    cl = study.get("cost_law", {})
+    lines += _table(["case", "scheme", "p (time)", "p (cell updates)"],
+                    [[c, s, v.get("p_time"), v.get("p_cell_updates")]
+                     for c, per in cl.items() for s, v in per.items()])
+    lines += ["", f"{h}# Cheapest setting meeting the tolerance (worst case over the cases)", ""]
+    rows = []
+    for m, v in study.get("cheapest", {}).items():
+        st = v.get("setting")
+        rows.append([m, v.get("tolerance"), st["scheme"] if st else "none",
+                     _mm(st["dx_m"]) if st else "", st["wall_time_s"] if st else None,
+                     st["error"] if st else None, st.get("worst_case") if st else v.get("note")])
+    lines += _table(["metric", "tolerance", "scheme", "dx", "total wall [s]", "worst error",
+                     "worst case"], rows)
+    if study.get("effects"):
+        lines += ["", f"{h}# The cost of each effect (paper grid, M = 0.5 kg, theta = 10 deg)", ""]
+        lines += _table(["effect", "with", "without", "wall with [s]", "wall without [s]",
+                         "ratio total", "ns/cell with", "ns/cell without", "ratio per cell",
+                         "wet-grid kernel ratio", "note"],
+                        [[e["effect"], e["with"], e["without"], e["wall_with_s"],
+                          e["wall_without_s"], e["ratio_total"], e["ns_per_cell_with"],
+                          e["ns_per_cell_without"], e["ratio_per_cell"], e.get("ratio_kernel"),
+                          e["note"]]
+                         for e in study["effects"]])
+    return "\n".join(lines) + "\n"
+
+
+def stability_study_markdown(study: dict, *, level: int = 2) -> str:
+    """A Markdown section of a stability study (``StabilityStudy.as_dict`` or its JSON)."""
+    h = "#" * level
+    verdict = "all clean" if study.get("all_clean") else "NOT all clean"
+    lines = [f"{h} Stability of hard cases: {verdict}", ""]
+    lines += _table(["case", "status", "min depth [m]", "finite", "mass rel. error",
+                     "wall time [s]", "clean", "what / problems"],
+                    [[r["case"], r["status"], r.get("min_depth_m"), r.get("finite"),
+                      r.get("mass_relative_error"), r.get("wall_time_s"),
+                      "yes" if r.get("clean") else "NO",
+                      r.get("problems") or r.get("why", "")] for r in study.get("rows", [])])
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["render_markdown", "cost_study_markdown", "stability_study_markdown"]

@@ -1,0 +1,312 @@
+"""``slumplab study cost`` and ``slumplab study stability`` (issue 5).
+
+* ``study cost``: the accuracy-against-cost study (:mod:`validation.studies.cost`): a table of
+  error against wall time per case, grid spacing and scheme option, the observed orders, the
+  fitted cost laws, the Pareto front, the cheapest setting per metric for a tolerance, and the
+  cost of each effect.  ``--json`` prints ``{"rows", "observed_order", "cost_law", "cheapest",
+  "effects", ...}``.
+* ``study stability``: the hard cases (:mod:`validation.studies.stability`); ``--json``
+  prints ``{"rows": [...], "all_clean": bool}``; exit code 1 unless every case is clean.
+
+``--out DIR`` writes CSV, JSON, Markdown and (for cost) a PNG of error against time.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+from ..cli import UsageError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("study", help="accuracy-against-cost and stability studies",
+                              description="Studies of the solver: what accuracy costs, and "
+                                          "hard cases that must stay stable.")
+    sub = p.add_subparsers(dest="study", metavar="STUDY")
+
+    c = sub.add_parser(
+        "cost", help="error against wall time over grid spacings and scheme options",
+        description="Run exact-solution cases (Ritter, Mangeney 2000) and the paper's releases "
+                    "(M = 0.5, 2.5 kg at 0, 10, 15 deg, Coulomb 30 and mu(I) 24/30) at grid "
+                    "spacings 10, 5, 2.5, 1.25 mm with every scheme option; report errors, "
+                    "observed orders, cost laws, the Pareto front, the cheapest setting per "
+                    "tolerance and the cost of each effect.")
+    c.add_argument("--finest", metavar="DX", default="1.25mm",
+                   help="finest grid spacing with its unit (default 1.25mm; 2.5mm for a quicker run)")
+    c.add_argument("--coarsest", metavar="DX", default="10mm",
+                   help="coarsest grid spacing (default 10mm)")
+    c.add_argument("--cases", metavar="NAMES",
+                   help="comma-separated case names or groups: exact, paper, all, ritter, "
+                        "mangeney, M0.5-th10-C30, 'M2.5-*' ... (default all)")
+    c.add_argument("--schemes", metavar="OPTS",
+                   help="comma-separated scheme options, e.g. hllc-o1,hll-o1 (default: every "
+                        "scheme x order the solver offers)")
+    c.add_argument("--tolerance", metavar="METRIC=VALUE", action="append", default=[],
+                   help="relative tolerance for the cheapest setting, repeatable (defaults: "
+                        "x_d, h_inf, aspect_ratio 0.02; l1_depth 0.01; front 0.05)")
+    c.add_argument("--no-effects", action="store_true", help="skip the effect-cost table")
+    c.add_argument("--effect-rounds", type=int, default=3, metavar="N",
+                   help="rounds of the effect timing (fastest kept; default 3)")
+    c.add_argument("--threads", type=int, default=1, metavar="N",
+                   help="numba threads while timing (default 1: reproducible on a shared machine)")
+    c.add_argument("--json", action="store_true", help="print the study as JSON")
+    c.add_argument("--out", metavar="DIR", help="write CSV, JSON, Markdown and a PNG here")
+    c.add_argument("--quiet", action="store_true", help="no progress lines")
+    c.set_defaults(func=run_cost)
+
+    s = sub.add_parser(
+        "stability", help="hard cases must end clean (status, h >= 0, finite, mass)",
+        description="Run the hard cases (aspect ratio 4.3, slopes near, at and above the "
+                    "friction angle, extreme grains, tiny releases, thin films, CFL up to "
+                    "and above the limit, colliding columns, random releases); exit 1 unless "
+                    "every case ends clean.")
+    s.add_argument("--quick", action="store_true",
+                   help="coarse grids (10 mm), 6 random releases, default scheme only")
+    s.add_argument("--cases", metavar="NAMES", help="comma-separated case names ('random' "
+                                                    "for the random releases)")
+    s.add_argument("--random", type=int, metavar="N", help="number of random releases")
+    s.add_argument("--threads", type=int, default=1, metavar="N", help="numba threads (default 1)")
+    s.add_argument("--json", action="store_true", help="print rows and all_clean as JSON")
+    s.add_argument("--out", metavar="DIR", help="write CSV, JSON and Markdown here")
+    s.add_argument("--quiet", action="store_true", help="no progress lines")
+    s.set_defaults(func=run_stability)
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+
+
+# --------------------------------------------------------------------------- helpers
+def _progress(args):
+    if args.quiet:
+        return None
+    return lambda line: print(line, file=sys.stderr, flush=True)
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):  # numpy scalars
+        return _jsonable(obj.item())
+    return obj
+
+
+def _fmt(v, spec=".3g") -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return "-" if not math.isfinite(v) else format(v, spec)
+    return str(v)
+
+
+def _print_table(head, rows, out=sys.stdout) -> None:
+    cells = [[_fmt(c) for c in r] for r in rows]
+    widths = [max([len(h)] + [len(r[i]) for r in cells]) for i, h in enumerate(head)]
+    print("  ".join(h.ljust(w) for h, w in zip(head, widths)), file=out)
+    print("  ".join("-" * w for w in widths), file=out)
+    for r in cells:
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths)), file=out)
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    keys: list[str] = []
+    flat_rows = []
+    for r in rows:
+        flat = {}
+        for k, v in r.items():
+            if isinstance(v, dict):
+                flat.update({f"{k}_{kk}": vv for kk, vv in v.items()})
+            elif isinstance(v, list):
+                flat[k] = " ".join(map(str, v))
+            else:
+                flat[k] = v
+        flat_rows.append(flat)
+        keys += [k for k in flat if k not in keys]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in flat_rows:
+            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in keys})
+
+
+def _spacings(args) -> list[float]:
+    from validation.studies.cost import GRID_SPACINGS
+    from validation.units import UnitInputError, parse_length
+
+    try:
+        finest = parse_length(args.finest)
+        coarsest = parse_length(args.coarsest)
+    except UnitInputError as exc:
+        raise UsageError(str(exc)) from None
+    out = [d for d in GRID_SPACINGS if finest * (1 - 1e-9) <= d <= coarsest * (1 + 1e-9)]
+    if len(out) < 2:
+        raise UsageError(f"--coarsest {args.coarsest} and --finest {args.finest} leave fewer "
+                         f"than two of the study's spacings ({', '.join(f'{d * 1e3:g} mm' for d in GRID_SPACINGS)})")
+    return out
+
+
+def _tolerances(specs) -> dict:
+    from validation.studies.cost import METRICS
+
+    out = {}
+    for spec in specs:
+        name, sep, value = spec.partition("=")
+        name = name.strip()
+        if not sep or name not in METRICS:
+            raise UsageError(f"--tolerance {spec!r}: give METRIC=VALUE with METRIC one of "
+                             + ", ".join(METRICS))
+        try:
+            v = float(value.strip().rstrip("%")) / (100.0 if value.strip().endswith("%") else 1.0)
+        except ValueError:
+            raise UsageError(f"--tolerance {spec!r}: {value!r} is not a number") from None
+        if not (v > 0 and math.isfinite(v)):
+            raise UsageError(f"--tolerance {spec!r}: the tolerance must be positive")
+        out[name] = v
+    return out
+
+
+# --------------------------------------------------------------------------- cost
+def run_cost(args) -> int:
+    from validation.studies import cost as C
+
+    spacings = _spacings(args)
+    try:
+        cases = C.select_cases(args.cases)
+        schemes = ([C.parse_scheme_label(s) for s in args.schemes.split(",") if s.strip()]
+                   if args.schemes else None)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if schemes is not None and not schemes:
+        raise UsageError("--schemes names no scheme option")
+    tol = _tolerances(args.tolerance)
+    study = C.run_cost_study(cases, spacings=spacings, schemes=schemes, tolerances=tol,
+                             effects=not args.no_effects, effect_rounds=args.effect_rounds,
+                             threads=args.threads, progress=_progress(args))
+    d = _jsonable(study.as_dict())
+    if args.out:
+        _write_cost(Path(args.out), d)
+    if args.json:
+        print(json.dumps(d))
+    else:
+        _print_cost(d)
+        if args.out:
+            print(f"\nwritten to {args.out}")
+    return 0
+
+
+def _print_cost(d: dict) -> None:
+    from validation.studies.cost import METRICS
+
+    metrics = [m for m in METRICS if any(r.get(m) is not None for r in d["rows"])]
+    info = d["info"]
+    print(f"Accuracy against cost: {len(d['rows'])} runs, schemes {', '.join(info['schemes'])}, "
+          f"numba threads {info['numba_threads']}")
+    print(f"errors: {info['errors']}\n")
+    _print_table(["case", "scheme", "dx [mm]", "wall [s]", "status", *metrics],
+                 [[r["case"], r["scheme"], r["dx_m"] * 1e3, r["wall_time_s"], r["status"],
+                   *[r.get(m) for m in metrics]] for r in d["rows"]])
+    print(f"\nobserved order (reference scheme {info['reference_scheme']}; exact cases: "
+          "log-log fit over all grids; deposit cases: three finest grids)")
+    _print_table(["case", *metrics], [[c, *[v.get(m) for m in metrics]]
+                                      for c, v in d["observed_order"].items()])
+    for c, notes in d.get("observed_order_notes", {}).items():
+        for m, note in notes.items():
+            print(f"  note {c} {m}: {note}")
+    print("\ncost law: wall time = c * dx^-p")
+    _print_table(["case", "scheme", "p (time)", "p (cell updates)"],
+                 [[c, s, v["p_time"], v["p_cell_updates"]]
+                  for c, per in d["cost_law"].items() for s, v in per.items()])
+    print("\ncheapest setting meeting the tolerance on every case with the metric")
+    _print_table(["metric", "tolerance", "scheme", "dx [mm]", "total wall [s]", "worst error",
+                  "worst case"],
+                 [[m, v["tolerance"], (v["setting"] or {}).get("scheme", "none"),
+                   (v["setting"] or {}).get("dx_m", math.nan) * 1e3,
+                   (v["setting"] or {}).get("wall_time_s"), (v["setting"] or {}).get("error"),
+                   (v["setting"] or {}).get("worst_case", v["note"])]
+                  for m, v in d["cheapest"].items()])
+    if d.get("effects"):
+        print("\ncost of each effect (paper grid 800 x 480, M = 0.5 kg, theta = 10 deg, "
+              "Coulomb 30 deg; fastest of the rounds)")
+        _print_table(["effect", "with", "without", "wall with [s]", "wall w/o [s]", "ratio",
+                      "ns/cell with", "ns/cell w/o", "ratio/cell", "wet ns/cell with",
+                      "wet w/o", "wet ratio"],
+                     [[e["effect"], e["with"], e["without"], e["wall_with_s"],
+                       e["wall_without_s"], e["ratio_total"], e["ns_per_cell_with"],
+                       e["ns_per_cell_without"], e["ratio_per_cell"],
+                       e.get("kernel_ns_per_cell_with"), e.get("kernel_ns_per_cell_without"),
+                       e.get("ratio_kernel")] for e in d["effects"]])
+        print("ratio = with / without; ratio/cell = per cell update of the case; wet = the "
+              "kernel per cell update on a fully wet grid sliding at 1 m/s (same work with "
+              "and without the effect)")
+
+
+def _write_cost(out: Path, d: dict) -> None:
+    from validation.studies.cost import METRICS
+
+    from .. import figures as F
+    from ..markdown import cost_study_markdown
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "cost.json").write_text(json.dumps(d, indent=1), encoding="utf-8")
+    _write_csv(out / "cost_rows.csv", d["rows"])
+    if d.get("effects"):
+        _write_csv(out / "cost_effects.csv", d["effects"])
+    (out / "cost.md").write_text(cost_study_markdown(d), encoding="utf-8")
+    metrics = [m for m in METRICS if m in d.get("settings_summary", {})]
+    if not metrics:
+        return
+    with F.style():
+        fig, axes = F.new_figure(ncols=len(metrics), figsize=(4.2 * len(metrics), 3.6))
+        axes = [axes] if len(metrics) == 1 else list(axes)
+        for ax, m in zip(axes, metrics):
+            summ = d["settings_summary"][m]
+            cases = summ["cases"]
+            F.error_vs_time(summ["points"], pareto=d["pareto"].get(m), ax=ax, metric=m,
+                            tolerance=d["cheapest"][m]["tolerance"],
+                            title=f"{m}: worst of {len(cases)} case(s), summed time")
+        fig.savefig(out / "cost_pareto.png", bbox_inches="tight")
+
+
+# --------------------------------------------------------------------------- stability
+def run_stability(args) -> int:
+    from validation.studies import stability as S
+
+    overrides = {}
+    if args.random is not None:
+        if args.random < 0:
+            raise UsageError("--random must be >= 0")
+        overrides["n_random"] = args.random
+    only = [c.strip() for c in args.cases.split(",") if c.strip()] if args.cases else None
+    study = S.run_stability_study("quick" if args.quick else "full", only=only,
+                                  threads=args.threads, progress=_progress(args), **overrides)
+    if only is not None and not study.rows:
+        raise UsageError(f"--cases {args.cases!r} selects no case")
+    d = _jsonable(study.as_dict())
+    if args.out:
+        from ..markdown import stability_study_markdown
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "stability.json").write_text(json.dumps(d, indent=1), encoding="utf-8")
+        _write_csv(out / "stability.csv", d["rows"])
+        (out / "stability.md").write_text(stability_study_markdown(d), encoding="utf-8")
+    if args.json:
+        print(json.dumps(d))
+    else:
+        _print_table(["case", "status", "min depth [m]", "finite", "mass rel. err",
+                      "wall [s]", "clean", "problems"],
+                     [[r["case"], r["status"], r["min_depth_m"], r["finite"],
+                       r["mass_relative_error"], r["wall_time_s"], r["clean"],
+                       r.get("problems", "")] for r in d["rows"]])
+        n_bad = sum(not r["clean"] for r in d["rows"])
+        print(f"\nall_clean: {d['all_clean']} ({len(d['rows'])} cases, {n_bad} not clean)")
+        if args.out:
+            print(f"written to {args.out}")
+    return 0 if d["all_clean"] else 1
