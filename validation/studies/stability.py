@@ -26,11 +26,12 @@ The cases (names as in the rows):
 * ``collide-four``, ``collide-slope``, ``collide-head-on``: several columns that run into
   each other (four on the flat; a tall one overtaking a small one down a 15 deg slope; two
   columns launched at each other at 1.5 m/s).
-* ``random-<k>``: random releases drawn by hypothesis (``@given`` with
-  ``settings(max_examples=N, database=None, derandomize=True, phases=[generate])`` — a fixed,
-  reproducible budget, no shrinking, no example database; results are collected, not
-  asserted inside); with no hypothesis installed a seeded numpy generator draws the same
-  kind of releases.
+* ``hypothesis-<k>``, ``rng-<k>``: random releases (1-3 cylinders, slope 0-40 deg, Coulomb
+  or mu(I), grains 10 um-5 mm, any scheme option, CFL 0.05-0.5, optional film) with a fixed
+  budget, half drawn by hypothesis (``@given`` with ``settings(database=None,
+  derandomize=True, phases=[generate])``: reproducible, no shrinking, no example database;
+  results are collected, not asserted inside; it favours the edges of the ranges) and half
+  by a seeded ``numpy.random.default_rng`` (independent uniform draws).
 """
 
 from __future__ import annotations
@@ -255,7 +256,8 @@ def _random_spec(draw_float, draw_int, draw_choice, dx: float, schemes) -> dict:
 
 
 def spec_scene(spec: dict, dx: float, t_max: float = 2.0) -> Scene:
-    """The Scene of a random spec on the paper's 2 m x 1.2 m plane."""
+    """The Scene of a random spec on the paper's 2 m x 1.2 m plane; it runs to ``t_max`` or arrest
+    (material leaving the plate is counted in the budget, the run goes on)."""
     fr = spec["friction"]
     friction = Coulomb(math.radians(fr[1])) if fr[0] == "coulomb" else \
         MuI(math.radians(fr[1]), math.radians(fr[2]))
@@ -264,7 +266,8 @@ def spec_scene(spec: dict, dx: float, t_max: float = 2.0) -> Scene:
     scheme, order = spec["scheme"]
     return _cyl_scene(dx, spec["slope_deg"], friction, cyl,
                       grain_diameter=spec["grain_diameter"], scheme=scheme, order=order,
-                      cfl=spec["cfl"], film_depth=spec["film_fraction"] * h_ref, t_max=t_max)
+                      cfl=spec["cfl"], film_depth=spec["film_fraction"] * h_ref, t_max=t_max,
+                      stop_on_outflow=False)
 
 
 def _describe(spec: dict) -> str:
@@ -276,8 +279,8 @@ def _describe(spec: dict) -> str:
             f"{s}-o{o} cfl{spec['cfl']:.2f} film{spec['film_fraction']:g} [{cyl}]")
 
 
-def _run_spec(k: int, spec: dict, dx: float, t_max: float) -> dict:
-    row = {"case": f"random-{k:02d}", "why": _describe(spec)}
+def _run_spec(name: str, spec: dict, dx: float, t_max: float) -> dict:
+    row = {"case": name, "why": _describe(spec)}
     try:
         scene = spec_scene(spec, dx, t_max)
         compile_kernels(scene)
@@ -292,7 +295,7 @@ def _run_spec(k: int, spec: dict, dx: float, t_max: float) -> dict:
 
 
 def random_rows(n: int, dx: float, *, schemes=None, t_max: float = 2.0,
-                engine: str = "hypothesis", seed: int = 20130302) -> list[dict]:
+                engine: str = "both", seed: int = 20130302) -> list[dict]:
     """Run ``n`` random releases (any status but failed/max_steps is clean).
 
     Parameters
@@ -306,40 +309,56 @@ def random_rows(n: int, dx: float, *, schemes=None, t_max: float = 2.0,
     t_max : float
         Time limit of each run [s].
     engine : str
-        ``"hypothesis"`` (derandomized ``@given``, no database, no shrinking) or ``"numpy"``
-        (a ``numpy.random.default_rng(seed)``); hypothesis falls back to numpy if missing.
+        ``"hypothesis"``: a derandomized ``@given`` (no database, no shrinking), which
+        favours the edges of each range (smallest radii, flattest slopes, lowest CFL) and
+        repeats itself, so repeated specs are skipped; ``"numpy"``: independent uniform
+        draws from ``numpy.random.default_rng(seed)``; ``"both"`` (default): half of each.
+        Rows are named ``hypothesis-<k>`` and ``rng-<k>``.  Without hypothesis installed,
+        numpy draws them all.
     """
+    return [_run_spec(name, spec, dx, t_max)
+            for name, spec in random_specs(n, dx, schemes=schemes, engine=engine, seed=seed)]
+
+
+def random_specs(n: int, dx: float, *, schemes=None, engine: str = "both",
+                 seed: int = 20130302) -> list[tuple[str, dict]]:
+    """The ``(name, spec)`` pairs :func:`random_rows` runs (same arguments), without running."""
     from .cost import scheme_options
 
     schemes = list(schemes or scheme_options())
-    specs: list[dict] = []
-    if engine == "hypothesis":
+    n_hyp = {"hypothesis": n, "numpy": 0, "both": n // 2}[engine]
+    specs: list[tuple[str, dict]] = []
+    if n_hyp:
         try:
             from hypothesis import HealthCheck, Phase, given, settings
             from hypothesis import strategies as st
         except ImportError:  # pragma: no cover - hypothesis is a test dependency
-            engine = "numpy"
-    if engine == "hypothesis":
-        @settings(max_examples=n, database=None, derandomize=True, deadline=None,
+            n_hyp = 0
+    if n_hyp:
+        drawn: list[dict] = []
+
+        @settings(max_examples=20 * n_hyp, database=None, derandomize=True, deadline=None,
                   phases=[Phase.generate], suppress_health_check=list(HealthCheck))
         @given(st.data())
         def collect(data):
-            if len(specs) >= n:
-                return
-            specs.append(_random_spec(
+            # always draw the whole spec (hypothesis requires the same draws for the same
+            # data); keep it only while the budget lasts and if it is new
+            spec = _random_spec(
                 lambda lo, hi: data.draw(st.floats(lo, hi, allow_nan=False)),
                 lambda lo, hi: data.draw(st.integers(lo, hi)),
-                lambda opts: data.draw(st.sampled_from(opts)), dx, schemes))
+                lambda opts: data.draw(st.sampled_from(opts)), dx, schemes)
+            if len(drawn) < n_hyp and spec not in drawn:
+                drawn.append(spec)
 
         collect()
-    else:
-        rng = np.random.default_rng(seed)
-        for _ in range(n):
-            specs.append(_random_spec(lambda lo, hi: float(rng.uniform(lo, hi)),
-                                      lambda lo, hi: int(rng.integers(lo, hi + 1)),
-                                      lambda opts: opts[int(rng.integers(len(opts)))],
-                                      dx, schemes))
-    return [_run_spec(k, spec, dx, t_max) for k, spec in enumerate(specs)]
+        specs += [(f"hypothesis-{k:02d}", sp) for k, sp in enumerate(drawn)]
+    rng = np.random.default_rng(seed)
+    for k in range(n - len(specs)):
+        specs.append((f"rng-{k:02d}", _random_spec(
+            lambda lo, hi: float(rng.uniform(lo, hi)),
+            lambda lo, hi: int(rng.integers(lo, hi + 1)),
+            lambda opts: opts[int(rng.integers(len(opts)))], dx, schemes)))
+    return specs
 
 
 # --------------------------------------------------------------------------- the study
@@ -360,8 +379,8 @@ class StabilityStudy:
 
 #: Presets: quick (coarse, a few random releases) and full.
 PRESETS = {
-    "quick": dict(dx=10e-3, n_random=6, random_dx=10e-3, all_schemes=False),
-    "full": dict(dx=2.5e-3, n_random=30, random_dx=5e-3, all_schemes=True),
+    "quick": dict(dx=10e-3, n_random=6, random_dx=10e-3, random_t_max=1.0, all_schemes=False),
+    "full": dict(dx=2.5e-3, n_random=30, random_dx=5e-3, random_t_max=2.0, all_schemes=True),
 }
 
 #: Cases re-run with every scheme option in the full study.
@@ -375,15 +394,15 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
     Parameters
     ----------
     preset : str
-        ``"quick"`` (10 mm grids, 6 random releases, default scheme) or ``"full"`` (2.5 mm,
-        30 random releases on 5 mm, CFL sweep and the :data:`SCHEME_SWEEP` cases with every
+        ``"quick"`` (10 mm grids, 6 random releases run to 1 s, default scheme) or ``"full"``
+        (2.5 mm, 30 random releases on 5 mm run to 2 s, CFL sweep and the :data:`SCHEME_SWEEP` cases with every
         scheme option).
     only : sequence of str, optional
         Run only the named cases (``"random"`` for the random releases).
     threads : int or None
         numba threads (default 1, see :func:`validation.studies.cost.run_cost_study`).
     **overrides
-        ``dx``, ``n_random``, ``random_dx``, ``all_schemes``.
+        ``dx``, ``n_random``, ``random_dx``, ``random_t_max``, ``all_schemes``.
     """
     import numba
 
@@ -412,7 +431,7 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
             say(f"{row['case']:32s} {row['status']:10s} {'clean' if row['clean'] else 'NOT CLEAN'}"
                 f"  {row['wall_time_s']:7.2f} s  {row.get('problems', '')}")
         if cfg["n_random"] and (not only or "random" in only):
-            for row in random_rows(cfg["n_random"], cfg["random_dx"]):
+            for row in random_rows(cfg["n_random"], cfg["random_dx"], t_max=cfg["random_t_max"]):
                 rows.append(row)
                 say(f"{row['case']:32s} {row['status']:10s} "
                     f"{'clean' if row['clean'] else 'NOT CLEAN'}  {row['wall_time_s']:7.2f} s  "
@@ -422,12 +441,13 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
     study = StabilityStudy(rows=rows)
     study.info = {"preset": preset, **cfg, "mass_tolerance": MASS_TOL,
                   "numba_threads": threads or prev, "study_wall_s": time.perf_counter() - t0,
-                  "random_engine": "hypothesis @given, settings(max_examples=N, database=None, "
-                                   "derandomize=True, phases=[generate])",
+                  "random_engine": "half hypothesis @given, settings(database=None, "
+                                   "derandomize=True, phases=[generate]), distinct specs; half "
+                                   "numpy.random.default_rng(20130302)",
                   "schemes": [f"{s}-o{o}" for s, o in scheme_options()]}
     return study
 
 
 __all__ = ["MASS_TOL", "HardCase", "hard_cases", "with_scheme", "check_result", "run_case",
-           "random_rows", "spec_scene", "StabilityStudy", "PRESETS", "SCHEME_SWEEP",
+           "random_rows", "random_specs", "spec_scene", "StabilityStudy", "PRESETS", "SCHEME_SWEEP",
            "run_stability_study"]
