@@ -59,6 +59,9 @@ def register(subparsers) -> None:
     p.add_argument("--experiments", metavar="IDS", help="comma-separated experiment ids")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--study", metavar="FILE", action="append", default=[],
+                   help="a saved 'slumplab study cost|stability --out DIR' JSON (cost.json or "
+                        "stability.json) whose tables the report quotes; repeatable")
     p.set_defaults(func=run)
 
 
@@ -196,10 +199,11 @@ def run(args) -> int:
     from validation.harness import TIERS, HarnessError, run_harness, write_results
     from validation.units import UnitInputError
 
-    from ..html import render_html
+    from ..html import render_html, study_tables_html
     from ..junit import write_junit
-    from ..markdown import render_markdown
+    from ..markdown import cost_study_markdown, render_markdown, stability_study_markdown
 
+    cost, stability = _studies(args.study)  # read before any run: fail fast
     try:
         resolution = parse_resolution(args.resolution)
     except UnitInputError as exc:
@@ -245,8 +249,17 @@ def run(args) -> int:
     figures = build_figures(result)
     meta = {"command": "slumplab validate " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["validate"]
             else "slumplab validate"}
-    (out / "report.html").write_text(render_html(result, figures, meta=meta), encoding="utf-8")
-    (out / "report.md").write_text(render_markdown(result, meta=meta), encoding="utf-8")
+    page = render_html(result, figures, meta=meta)
+    extra = study_tables_html(cost=cost, stability=stability)
+    if extra:
+        page = page.replace("</body>", extra + "\n</body>", 1)
+    md = render_markdown(result, meta=meta)
+    if cost:
+        md += "\n" + cost_study_markdown(cost)
+    if stability:
+        md += "\n" + stability_study_markdown(stability)
+    (out / "report.html").write_text(page, encoding="utf-8")
+    (out / "report.md").write_text(md, encoding="utf-8")
     paths["html"], paths["md"] = out / "report.html", out / "report.md"
     s = result.summary
     if args.json:
@@ -270,3 +283,20 @@ def run(args) -> int:
         print(f"report: {out / 'report.html'}")
         print(f"results in {out}")
     return result.exit_code
+
+
+def _studies(paths):
+    """Load saved study JSON files: (cost dict or None, stability dict or None)."""
+    cost = stability = None
+    for path in paths:
+        try:
+            data = json.loads(Path(path).read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise UsageError(f"--study {path}: {exc}") from None
+        if isinstance(data, dict) and "all_clean" in data:
+            stability = data
+        elif isinstance(data, dict) and "cheapest" in data and "rows" in data:
+            cost = data
+        else:
+            raise UsageError(f"--study {path}: neither a cost nor a stability study JSON")
+    return cost, stability
