@@ -26,6 +26,20 @@ from .units import (ReleaseSI, UnitInputError, friction_rows_si, measurements_si
 PLANE_LENGTH, PLANE_WIDTH = 2.0, 1.2
 
 #: Resolution presets: cell size [m].
+#:
+#: What each costs and buys, from ``slumplab study cost`` (HLLC first order, the 12 paper
+#: releases M = 0.5/2.5 kg x theta = 0/10/15 deg x Coulomb 30 / mu(I) 24-30 deg, 1 thread;
+#: relative errors against the Richardson extrapolation of the 2.5 and 1.25 mm answers,
+#: median (worst); the extrapolation assumes order 1, which x_d does not show yet, so read
+#: them as lower bounds):
+#:
+#: ========  =====  ============  ============  ============  =================
+#: preset    dx     x_d           h_inf         y_inf/x_inf   run time (median)
+#: ========  =====  ============  ============  ============  =================
+#: quick     10 mm  20 % (30 %)   14 % (25 %)   0.2 % (3.6 %)  7 ms
+#: standard  5 mm   16 % (22 %)   12 % (18 %)   0.3 % (3.6 %)  58 ms
+#: paper     2.5mm  11 % (15 %)   7 % (10 %)    0.2 % (3.6 %)  0.5 s
+#: ========  =====  ============  ============  ============  =================
 RESOLUTIONS = {"quick": 10e-3, "standard": 5e-3, "paper": 2.5e-3}
 
 #: Default I0 of the mu(I) law (Sec. IV, GDR MiDi) [-].

@@ -50,7 +50,9 @@ def register(subparsers) -> None:
     p.add_argument("--scheduler", metavar="ADDR", help="Dask distributed scheduler address")
     p.add_argument("--resolution", metavar="R", default="standard",
                    help="quick (10 mm), standard (5 mm, default), paper (2.5 mm) or a cell "
-                        "size with its unit, e.g. 4mm")
+                        "size with its unit, e.g. 4mm.  Median x_d / h_inf errors of the "
+                        "paper releases ('slumplab study cost'): quick 20 %%/14 %%, standard "
+                        "16 %%/12 %%, paper 11 %%/7 %% (see validation/cases.py)")
     p.add_argument("--full-sweep", action="store_true",
                    help="every Table II set on every experiment (default: the best fit per "
                         "slope, and all Table II sets only where measurements exist)")
