@@ -275,7 +275,7 @@ def run(args) -> int:
             print(f"  {t:<13} pass {d['pass']:>4}  fail {d['fail']:>4}  not measured "
                   f"{d['not measured']:>4}  not yet {d['not yet']:>3}  (gated fail {d['gated_fail']})")
         c = result.cache
-        print(f"  runs {c['runs']}: {c['hits']} from the cache, {c['writes']} computed; "
+        print(f"  runs {c['runs']}: {c['hits']} from the cache, {c['runs'] - c['hits']} computed; "
               f"{result.timing['total_s']:.1f} s")
         for r in result.rows:
             if r.gated and r.verdict == "fail":
