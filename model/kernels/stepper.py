@@ -200,6 +200,42 @@ def relax(hnew, mx, my, dt, p, FRIC, SLOPE):
     return mx * f, my * f
 
 @njit(cache=True, inline="always", error_model="numpy")
+def track(i, j, hnew, mx, my, h0, p, GAM, imin, imax, jmin, jmax, amax, moving, changed, bad_i,
+          bad_j):
+    """Fold one updated cell into a block's reductions: wet bounding box, largest signal
+    speed, moving / depth-changed flags and the first non-finite or negative cell."""
+    if not (hnew >= 0.0 and math.isfinite(hnew) and math.isfinite(mx) and math.isfinite(my)):
+        if bad_i < 0.0:
+            bad_i = float(i)
+            bad_j = float(j)
+    elif hnew > 0.0:
+        imin = min(imin, i)
+        imax = max(imax, i)
+        jmin = min(jmin, j)
+        jmax = max(jmax, j)
+        amax = max(amax, cell_speed(hnew, mx, my, p, GAM))
+    if mx != 0.0 or my != 0.0:
+        moving = 1.0
+    if hnew != h0:
+        changed = 1.0
+    return imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def store_reductions(red, b, imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j):
+    """Write a block's reductions into its row of ``red``."""
+    red[b, _IMIN] = imin
+    red[b, _IMAX] = imax
+    red[b, _JMIN] = jmin
+    red[b, _JMAX] = jmax
+    red[b, _AMAX] = amax
+    red[b, _MOVING] = moving
+    red[b, _CHANGED] = changed
+    red[b, _BAD_I] = bad_i
+    red[b, _BAD_J] = bad_j
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, bufs, prim, red,
          FRIC, SLOPE, HOLD, GAM, HLLC):
     """Advance the window [i0, i1) x [j0, j1) by dt, writing the new state to hn, hun, hvn.
@@ -315,40 +351,14 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, bufs,
                     hn[i, j] = hnew
                     hun[i, j] = mx
                     hvn[i, j] = my
-                    if not (hnew >= 0.0 and math.isfinite(hnew) and math.isfinite(mx)
-                            and math.isfinite(my)):
-                        if bad_i < 0.0:
-                            bad_i = float(i)
-                            bad_j = float(j)
-                    elif hnew > 0.0:
-                        if i < imin:
-                            imin = i
-                        if i > imax:
-                            imax = i
-                        if j < jmin:
-                            jmin = j
-                        if j > jmax:
-                            jmax = j
-                        a = cell_speed(hnew, mx, my, p, GAM)
-                        if a > amax:
-                            amax = a
-                    if mx != 0.0 or my != 0.0:
-                        moving = 1.0
-                    if hnew != h0:
-                        changed = 1.0
+                    imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j = track(
+                        i, j, hnew, mx, my, h0, p, GAM, imin, imax, jmin, jmax, amax, moving,
+                        changed, bad_i, bad_j)
                 gh_b = gh_t
                 gnr_b = gnr_t
                 gt_b = gt_t
             cur = nxt
-        red[b, _IMIN] = imin
-        red[b, _IMAX] = imax
-        red[b, _JMIN] = jmin
-        red[b, _JMAX] = jmax
-        red[b, _AMAX] = amax
-        red[b, _MOVING] = moving
-        red[b, _CHANGED] = changed
-        red[b, _BAD_I] = bad_i
-        red[b, _BAD_J] = bad_j
+        store_reductions(red, b, imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j)
         red[b, _OUT] = out
         red[b, _SMAX] = smax
     return nb
@@ -485,40 +495,14 @@ def step2(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, bufs
                     hn[i, j] = hnew
                     hun[i, j] = mx
                     hvn[i, j] = my
-                    if not (hnew >= 0.0 and math.isfinite(hnew) and math.isfinite(mx)
-                            and math.isfinite(my)):
-                        if bad_i < 0.0:
-                            bad_i = float(i)
-                            bad_j = float(j)
-                    elif hnew > 0.0:
-                        if i < imin:
-                            imin = i
-                        if i > imax:
-                            imax = i
-                        if j < jmin:
-                            jmin = j
-                        if j > jmax:
-                            jmax = j
-                        a = cell_speed(hnew, mx, my, p, GAM)
-                        if a > amax:
-                            amax = a
-                    if mx != 0.0 or my != 0.0:
-                        moving = 1.0
-                    if hnew != h0:
-                        changed = 1.0
+                    imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j = track(
+                        i, j, hnew, mx, my, h0, p, GAM, imin, imax, jmin, jmax, amax, moving,
+                        changed, bad_i, bad_j)
                 gh_b = gh_t
                 gnr_b = gnr_t
                 gt_b = gt_t
             cur = nxt
-        red[b, _IMIN] = imin
-        red[b, _IMAX] = imax
-        red[b, _JMIN] = jmin
-        red[b, _JMAX] = jmax
-        red[b, _AMAX] = amax
-        red[b, _MOVING] = moving
-        red[b, _CHANGED] = changed
-        red[b, _BAD_I] = bad_i
-        red[b, _BAD_J] = bad_j
+        store_reductions(red, b, imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j)
         red[b, _OUT] = out * (1.0 - wb) if wb > 0.0 else out
         red[b, _SMAX] = smax
     return nb
