@@ -4,20 +4,31 @@
 cells' own values meet at the face, at order 2 minmod-limited slopes of (h, u, v)
 reconstruct them (first order next to a dry cell).  The flux itself is the Riemann
 solver's (:func:`model.kernels.riemann.face_flux_c`).
+
+The functions are templates (:mod:`model.kernels.variants`) reading the compile-time
+switches ``HOLD`` (held faces, i.e. any friction), ``GAM`` (some shape factor differs from
+1) and ``ORDER`` (1 or 2) as globals.
 """
 
 from __future__ import annotations
 
 import math
 
-from numba import njit
+from .riemann import face_flux_c  # noqa: F401 - bound in every variant's namespace
+from .variants import template
 
-from .riemann import face_flux_c
+#: Templates of this module, by name.
+FACES_TEMPLATES: dict = {}
+
+# Placeholders of the compile-time switches (see variants.specialise).
+HOLD = True
+GAM = False
+ORDER = 1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@template(FACES_TEMPLATES)
 def face(hcL, ucL, vcL, hcR, ucR, vcR, hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t,
-         drive, mus, inv_dx, hdry, hthin, HOLD, GAM, HLLC):
+         drive, mus, inv_dx, hdry, hthin):
     """Flux through a face: (F_h, F_n seen by L, F_n seen by R, F_t, signal speed).
 
     Closure, rest and hold are judged on the two cells (depth ``hc*``, normal and
@@ -47,11 +58,11 @@ def face(hcL, ucL, vcL, hcR, ucR, vcR, hL, unL, utL, cL, hR, unR, utR, cR, gp, g
         # Hogg & Pritchard (2004) argue the front condition needs.
         gn = gam_n
         gt = gam_t
-    fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gn, gt, HLLC)
+    fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gn, gt)
     return fh, fn, fn, ft, s
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@template(FACES_TEMPLATES)
 def minmod(a, b):
     """The smaller of two slopes of one sign, else 0 (odd: minmod(-b, -a) = -minmod(a, b))."""
     if a > 0.0 and b > 0.0:
@@ -61,7 +72,7 @@ def minmod(a, b):
     return 0.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@template(FACES_TEMPLATES)
 def half_slopes(hm, um, vm, h0, u0, v0, hp, up, vp, hdry):
     """Half of the minmod-limited slopes of (h, u, v) across a cell (MUSCL).
 
@@ -75,18 +86,18 @@ def half_slopes(hm, um, vm, h0, u0, v0, hp, up, vp, hdry):
             0.5 * minmod(v0 - vm, vp - v0))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@template(FACES_TEMPLATES)
 def face_of(hm, um, vm, hl, ul, vl, cl, hr, ur, vr, cr, hp, up, vp, gp, gam_n, gam_t, drive,
-            mus, inv_dx, hdry, hthin, HOLD, GAM, HLLC, ORDER):
+            mus, inv_dx, hdry, hthin):
     """:func:`face` between cells l and r, given in the face's frame (normal, tangential
     velocity, sound speed) with their outer neighbours m and p (read at second order)."""
     if ORDER == 1:
         return face(hl, ul, vl, hr, ur, vr, hl, ul, vl, cl, hr, ur, vr, cr, gp, gam_n, gam_t,
-                    drive, mus, inv_dx, hdry, hthin, HOLD, GAM, HLLC)
+                    drive, mus, inv_dx, hdry, hthin)
     dhl, dul, dvl = half_slopes(hm, um, vm, hl, ul, vl, hr, ur, vr, hdry)
     dhr, dur, dvr = half_slopes(hl, ul, vl, hr, ur, vr, hp, up, vp, hdry)
     fl = hl + dhl
     fr = hr - dhr
     return face(hl, ul, vl, hr, ur, vr, fl, ul + dul, vl + dvl, math.sqrt(gp * fl),
                 fr, ur - dur, vr - dvr, math.sqrt(gp * fr), gp, gam_n, gam_t, drive, mus,
-                inv_dx, hdry, hthin, HOLD, GAM, HLLC)
+                inv_dx, hdry, hthin)

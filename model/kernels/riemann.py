@@ -10,6 +10,11 @@ ever needed in a dry cell (no pre-wetted layer).  Every expression is written so
 mirroring the face (swapping L and R and negating the normal velocities) negates the odd
 flux components exactly, in floating point: this is what keeps symmetric scenes exactly
 symmetric.
+
+The functions are templates (:mod:`model.kernels.variants`): the compile-time switches
+``HLLC`` (HLLC or HLL) and ``PLUG`` (every shape factor is 1) are globals that each
+compiled variant fixes.  :func:`face_flux` is the one compiled entry point callable from
+Python (for tests), with the solver chosen by an argument.
 """
 
 from __future__ import annotations
@@ -18,11 +23,21 @@ import math
 
 from numba import njit
 
+from .variants import specialise, template
+
 #: Index of each conserved component in state tuples.
 DEPTH, X_MOMENTUM, Y_MOMENTUM = 0, 1, 2
 
+#: Templates of this module, by name.
+RIEMANN_TEMPLATES: dict = {}
 
-@njit(cache=True, error_model="numpy")
+# Placeholders of the compile-time switches: every compiled function is a clone in which
+# they have the variant's values (variants.specialise).
+HLLC = True
+PLUG = True
+
+
+@template(RIEMANN_TEMPLATES)
 def physical_flux(h, un, ut, gp, gam_n, gam_t):
     """Exact flux f(q) of (h, h un, h ut) in the normal direction.
 
@@ -46,7 +61,7 @@ def physical_flux(h, un, ut, gp, gam_n, gam_t):
     return q, gam_n * q * un + 0.5 * gp * h * h, gam_t * q * ut
 
 
-@njit(cache=True, error_model="numpy")
+@template(RIEMANN_TEMPLATES)
 def wave_speeds(hL, uL, cL, hR, uR, cR, gam):
     """Lower and upper signal-speed estimates (S_L, S_R) for one face [m s^-1].
 
@@ -56,8 +71,10 @@ def wave_speeds(hL, uL, cL, hR, uR, cR, gam):
     dry-front speeds ``u -+ 2c`` when one side is dry.  With ``gam != 1`` the
     eigenvalues of the modified system ``gam u +- sqrt(gam (gam - 1) u^2 + g' h)`` bound the
     waves (Davis-type estimate), and the dry-front speed uses that system's sound speed.
+    Where ``PLUG`` (no shape factor differs from 1) ``gam`` is 1 and the second branch is
+    not compiled.
     """
-    if gam == 1.0:
+    if PLUG or gam == 1.0:
         if hL <= 0.0:
             return uR - 2.0 * cR, uR + cR
         if hR <= 0.0:
@@ -75,6 +92,58 @@ def wave_speeds(hL, uL, cL, hR, uR, cR, gam):
     if hR <= 0.0:
         return gam * uL - aL, gam * uL + 2.0 * aL
     return min(gam * uL - aL, gam * uR - aR), max(gam * uL + aL, gam * uR + aR)
+
+
+@template(RIEMANN_TEMPLATES)
+def face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t):
+    """:func:`face_flux` with the sound speeds ``c = sqrt(g' h)`` [m s^-1] given.
+
+    The stepper computes velocities and sound speeds once per cell and row, so the face
+    solver needs one division (1 / (S_R - S_L)) and no square root in the common case.
+    ``HLLC`` picks the solver.  Each side's physical flux is computed once, and only where
+    the face is not supersonic towards the other side.
+    """
+    if hL <= 0.0 and hR <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    SL, SR = wave_speeds(hL, unL, cL, hR, unR, cR, gam_n)
+    if not (SR > SL):  # degenerate estimate: fall back on a symmetric Rusanov bound
+        a = max(abs(unL) + cL, abs(unR) + cR)
+        SL = -a
+        SR = a
+    smax = max(abs(SL), abs(SR))
+    if SR <= 0.0:
+        fh, fn, ft = physical_flux(hR, unR, utR, gp, gam_n, gam_t)
+        return fh, fn, ft, smax
+    fLh, fLn, fLt = physical_flux(hL, unL, utL, gp, gam_n, gam_t)
+    if SL >= 0.0:
+        return fLh, fLn, fLt, smax
+    fRh, fRn, fRt = physical_flux(hR, unR, utR, gp, gam_n, gam_t)
+    inv = 1.0 / (SR - SL)
+    slsr = SL * SR
+    fh = ((SR * fLh - SL * fRh) + slsr * (hR - hL)) * inv
+    fn = ((SR * fLn - SL * fRn) + slsr * (hR * unR - hL * unL)) * inv
+    if HLLC:
+        # only the sign of the contact speed S* = num / den matters (it picks the upwind
+        # tangential velocity): compare signs instead of dividing; a tie (S* = 0, or a
+        # degenerate den) takes the mean, symmetrically
+        num = SL * hR * (unR - SR) - SR * hL * (unL - SL)
+        den = hR * (unR - SR) - hL * (unL - SL)
+        if num == 0.0 or den == 0.0:
+            ft = gam_t * fh * (0.5 * (utL + utR))
+        elif (num > 0.0) == (den > 0.0):
+            ft = gam_t * fh * utL
+        else:
+            ft = gam_t * fh * utR
+    else:
+        ft = ((SR * fLt - SL * fRt) + slsr * (hR * utR - hL * utL)) * inv
+    return fh, fn, ft, smax
+
+
+# The clones :func:`face_flux` calls (shape factors allowed).
+_face_flux_hllc = specialise(RIEMANN_TEMPLATES, {"HLLC": True, "PLUG": False},
+                             "py_hllc").face_flux_c
+_face_flux_hll = specialise(RIEMANN_TEMPLATES, {"HLLC": False, "PLUG": False},
+                            "py_hll").face_flux_c
 
 
 @njit(cache=True, error_model="numpy")
@@ -100,49 +169,8 @@ def face_flux(hL, unL, utL, hR, unR, utR, gp, gam_n, gam_t, hllc):
         (F_h [m^2 s^-1], F_n [m^3 s^-2], F_t [m^3 s^-2], largest |signal speed| [m s^-1]);
         the time step must respect the last one for the depth to stay non-negative.
     """
-    return face_flux_c(hL, unL, utL, math.sqrt(gp * hL), hR, unR, utR, math.sqrt(gp * hR),
-                       gp, gam_n, gam_t, hllc)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t, hllc):
-    """:func:`face_flux` with the sound speeds ``c = sqrt(g' h)`` [m s^-1] given.
-
-    The stepper computes velocities and sound speeds once per cell and row, so the face
-    solver needs one division (1 / (S_R - S_L)) and no square root in the common case.
-    """
-    if hL <= 0.0 and hR <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    SL, SR = wave_speeds(hL, unL, cL, hR, unR, cR, gam_n)
-    if not (SR > SL):  # degenerate estimate: fall back on a symmetric Rusanov bound
-        a = max(abs(unL) + cL, abs(unR) + cR)
-        SL = -a
-        SR = a
-    smax = max(abs(SL), abs(SR))
-    if SL >= 0.0:
-        fh, fn, ft = physical_flux(hL, unL, utL, gp, gam_n, gam_t)
-        return fh, fn, ft, smax
-    if SR <= 0.0:
-        fh, fn, ft = physical_flux(hR, unR, utR, gp, gam_n, gam_t)
-        return fh, fn, ft, smax
-    fLh, fLn, fLt = physical_flux(hL, unL, utL, gp, gam_n, gam_t)
-    fRh, fRn, fRt = physical_flux(hR, unR, utR, gp, gam_n, gam_t)
-    inv = 1.0 / (SR - SL)
-    slsr = SL * SR
-    fh = ((SR * fLh - SL * fRh) + slsr * (hR - hL)) * inv
-    fn = ((SR * fLn - SL * fRn) + slsr * (hR * unR - hL * unL)) * inv
+    cL = math.sqrt(gp * hL)
+    cR = math.sqrt(gp * hR)
     if hllc:
-        # only the sign of the contact speed S* = num / den matters (it picks the upwind
-        # tangential velocity): compare signs instead of dividing; a tie (S* = 0, or a
-        # degenerate den) takes the mean, symmetrically
-        num = SL * hR * (unR - SR) - SR * hL * (unL - SL)
-        den = hR * (unR - SR) - hL * (unL - SL)
-        if num == 0.0 or den == 0.0:
-            ft = gam_t * fh * (0.5 * (utL + utR))
-        elif (num > 0.0) == (den > 0.0):
-            ft = gam_t * fh * utL
-        else:
-            ft = gam_t * fh * utR
-    else:
-        ft = ((SR * fLt - SL * fRt) + slsr * (hR * utR - hL * utL)) * inv
-    return fh, fn, ft, smax
+        return _face_flux_hllc(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t)
+    return _face_flux_hll(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t)

@@ -1,7 +1,7 @@
 """The compiled time stepper: one finite-volume step and the loop that repeats it.
 
-:func:`get_kernels` builds, once per combination of effects, a run loop with the step
-kernel inlined, specialised at compile time on:
+:func:`get_kernels` builds, once per combination of effects, a run loop and the parallel
+step kernel it calls, specialised at compile time on:
 
 * the friction law (none, Coulomb, mu(I)): no friction arithmetic when frictionless, no
   inertial number under Coulomb friction;
@@ -9,9 +9,11 @@ kernel inlined, specialised at compile time on:
 * the Riemann solver (HLLC or HLL);
 * the order (1: cell values at the faces; 2: MUSCL reconstruction and Heun's method).
 
-The flags are closure constants, so numba compiles each variant separately, prunes the
-branches it does not need, and caches it on disk (``cache=True``).  The slope is not a
-flag: its source term is one multiply-add per cell, exactly 0 on a flat plane.
+The functions are templates (:mod:`model.kernels.variants`): the switches are globals that
+each variant's clones fix, so numba prunes the branches a variant does not need in every
+function before inlining it into its caller, compiles each variant separately and caches
+it on disk (``cache=True``).  The slope is not a flag: its source term is one multiply-add
+per cell, exactly 0 on a flat plane.
 
 Numerics (README, "The solver's options"): first-order Godunov with an unsplit, symmetric
 update ``q - dt/dx ((F_{i+1/2} - F_{i-1/2}) + (G_{j+1/2} - G_{j-1/2}))``; the Coulomb
@@ -34,10 +36,12 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from ..scene import CFL_LIMIT
-from .faces import face_of
+from .faces import FACES_TEMPLATES, face_of  # noqa: F401 - face_of: bound in every variant
+from .riemann import RIEMANN_TEMPLATES
+from .variants import specialise, template
 
 # Friction kinds (compile-time constants).
 FRICTIONLESS, COULOMB, MU_I = 0, 1, 2
@@ -61,10 +65,16 @@ _NRED = 11
  P_HTHIN, P_OUT_TOL) = range(15)
 N_PARAMS = 15
 
+#: Templates of this module, by name.
+STEPPER_TEMPLATES: dict = {}
+
+# Placeholders of the compile-time switches (see variants.specialise).
+FRIC = COULOMB
+GAM = False
+ORDER = 1
 
 
-
-@njit(cache=True, inline="always", error_model="numpy")
+@template(STEPPER_TEMPLATES)
 def primitives(h, hu, hv, i, jlo, jhi, gp, out):
     """Velocities and sound speed of row i, cells jlo..jhi-1, into out[0..2] (0 where dry)."""
     for j in range(jlo, jhi):
@@ -80,8 +90,8 @@ def primitives(h, hu, hv, i, jlo, jhi, gp, out):
             out[2, j] = 0.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def cell_speed(h, mx, my, p, GAM):
+@template(STEPPER_TEMPLATES)
+def cell_speed(h, mx, my, p):
     """Largest signal speed of one cell in x and in y [m/s] (0 if dry)."""
     if h <= 0.0:
         return 0.0
@@ -98,8 +108,8 @@ def cell_speed(h, mx, my, p, GAM):
     # rounding is monotone: max(|mx|, |my|) / h + c is max(|u| + c, |v| + c) exactly
     return max(abs(mx), abs(my)) * inv + math.sqrt(c2)
 
-@njit(cache=True, inline="always", error_model="numpy")
-def relax(hnew, mx, my, dt, p, FRIC):
+@template(STEPPER_TEMPLATES)
+def relax(hnew, mx, my, dt, p):
     """Source and friction after the hyperbolic update (paper eqs 11-12).
 
     The down-slope gravity source is always applied: on a flat plane it adds exactly 0
@@ -124,8 +134,8 @@ def relax(hnew, mx, my, dt, p, FRIC):
     return mx * f, my * f
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def track(i, j, hnew, mx, my, h0, p, GAM, imin, imax, jmin, jmax, amax, moving, changed, bad_i,
+@template(STEPPER_TEMPLATES)
+def track(i, j, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving, changed, bad_i,
           bad_j):
     """Fold one updated cell into a block's reductions: wet bounding box, largest signal
     speed, moving / depth-changed flags and the first non-finite or negative cell."""
@@ -138,7 +148,7 @@ def track(i, j, hnew, mx, my, h0, p, GAM, imin, imax, jmin, jmax, amax, moving, 
         imax = max(imax, i)
         jmin = min(jmin, j)
         jmax = max(jmax, j)
-        amax = max(amax, cell_speed(hnew, mx, my, p, GAM))
+        amax = max(amax, cell_speed(hnew, mx, my, p))
     if mx != 0.0 or my != 0.0:
         moving = 1.0
     if hnew != h0:
@@ -146,23 +156,23 @@ def track(i, j, hnew, mx, my, h0, p, GAM, imin, imax, jmin, jmax, amax, moving, 
     return imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def store_reductions(red, b, imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j):
-    """Write a block's reductions into its row of ``red``."""
-    red[b, _IMIN] = imin
-    red[b, _IMAX] = imax
-    red[b, _JMIN] = jmin
-    red[b, _JMAX] = jmax
-    red[b, _AMAX] = amax
-    red[b, _MOVING] = moving
-    red[b, _CHANGED] = changed
-    red[b, _BAD_I] = bad_i
-    red[b, _BAD_J] = bad_j
+@template(STEPPER_TEMPLATES)
+def store_reductions(red, imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j):
+    """Write a block's reductions into its row ``red`` of the reduction array."""
+    red[_IMIN] = imin
+    red[_IMAX] = imax
+    red[_JMIN] = jmin
+    red[_JMAX] = jmax
+    red[_AMAX] = amax
+    red[_MOVING] = moving
+    red[_CHANGED] = changed
+    red[_BAD_I] = bad_i
+    red[_BAD_J] = bad_j
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@template(STEPPER_TEMPLATES)
 def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_max, bufs, prim,
-         red, FRIC, HOLD, GAM, HLLC, ORDER):
+         red):
     """Advance the window [i0, i1) x [j0, j1) by dt, writing the new state to hn, hun, hvn.
 
     With ``wb = 0`` the new state is ``q* = q - dt L(q)`` (then source and friction); with
@@ -173,140 +183,159 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_ma
     values at the faces; ``ORDER`` 2 reconstructs face states with minmod-limited slopes
     (MUSCL).
 
-    The rows are split into at most ``nb_max`` blocks, stepped in parallel; ``bufs``
-    (>= nb_max, 2, 4, ny) and ``prim`` (>= nb_max, 4, 3, ny) are per-block scratch for
-    two rows of x-face fluxes and four rows of primitives (u, v, c); ``red`` receives one row
-    of reductions per block (wet bounding box, largest speed, moving/changed flags,
-    first bad cell, boundary outflow volume [m^3]).  Returns the number of blocks used.
+    The rows are split into at most ``nb_max`` blocks, stepped in parallel by
+    :func:`step_rows`; ``bufs`` (>= nb_max, 2, 4, ny) and ``prim`` (>= nb_max, 4, 3, ny) are
+    per-block scratch for two rows of x-face fluxes and four rows of primitives (u, v, c);
+    ``red`` receives one row of reductions per block (wet bounding box, largest speed,
+    moving/changed flags, first bad cell, boundary outflow volume [m^3]).  Returns the
+    number of blocks used.
+
+    ``step`` is compiled on its own, with ``parallel=True``, and called by the serial
+    :func:`run` loop; :func:`step_rows` and the face functions are inlined into it.  So
+    numba's parallel passes, whose copy propagation grows with the number of blocks times
+    the number of copies, see the step and not the run loop as well.  (Compiling
+    ``step_rows`` on its own as well would halve the compile again but made the kernel
+    about 15 % slower: measured, not asserted.)
     """
-    nx, ny = h.shape
-    r = dt / p[P_DX]
-    face_len_dt = dt * p[P_DX]
     nrows = i1 - i0
     bsize = (nrows + nb_max - 1) // nb_max
     nb = (nrows + bsize - 1) // bsize
     for b in prange(nb):
         ib0 = i0 + b * bsize
-        ib1 = min(ib0 + bsize, i1)
-        imin = nx
-        imax = -1
-        jmin = ny
-        jmax = -1
-        amax = 0.0
-        moving = 0.0
-        changed = 0.0
-        bad_i = -1.0
-        bad_j = -1.0
-        out = 0.0
-        smax = 0.0
-        cur = 0
-        gp = p[P_GP]
-        inv_dx = 1.0 / p[P_DX]
-        drive = p[P_TAN]
-        mus = p[P_MU]
-        hdry = p[P_HDRY]
-        hthin = p[P_HTHIN]
-        g1 = p[P_G1]
-        g2 = p[P_G2]
-        g3 = p[P_G3]
-        jlo = max(j0 - ORDER, 0)
-        jhi = min(j1 + ORDER, ny)
-        # primitives (u, v, c) of the rows below the block that the first face reads
-        # (ghost rows copy row 0), in a ring of four slots indexed by row % 4
-        for rr in range(ib0 - ORDER, ib0 + ORDER - 1):
-            primitives(h, hu, hv, min(max(rr, 0), nx - 1), jlo, jhi, gp, prim[b, rr % 4])
-        # Rows ib0-1 .. ib1-1: each computes the primitives of row i + ORDER and the x-face
-        # i + 1/2 once; the first one only provides the face below row ib0.
-        for i in range(ib0 - 1, ib1):
-            nxt = 1 - cur
-            lo = bufs[b, cur]  # fluxes through the face below row i (i - 1/2)
-            up = bufs[b, nxt]  # ... and above it (i + 1/2), computed now
-            primitives(h, hu, hv, min(i + ORDER, nx - 1), jlo, jhi, gp,
-                       prim[b, (i + ORDER) % 4])
-            pm = prim[b, (i - 1) % 4]  # rows i - 1 .. i + 2 (outer ones read at order 2)
-            pc = prim[b, i % 4]
-            pn = prim[b, (i + 1) % 4]
-            pp = prim[b, (i + 2) % 4]
-            # transmissive edges: ghost rows copy rows 0 and nx - 1
-            im = min(max(i - 1, 0), nx - 1)
-            ic = max(i, 0)
-            inx = min(i + 1, nx - 1)
-            ip = min(i + 2, nx - 1)
-            for j in range(j0, j1):
-                fh, fnl, fnr, ft, s = face_of(
-                    h[im, j], pm[0, j], pm[1, j], h[ic, j], pc[0, j], pc[1, j], pc[2, j],
-                    h[inx, j], pn[0, j], pn[1, j], pn[2, j], h[ip, j], pp[0, j], pp[1, j],
-                    gp, g1, g2, drive, mus, inv_dx, hdry, hthin, HOLD, GAM, HLLC, ORDER)
-                if s > smax:
-                    smax = s
-                up[0, j] = fh
-                up[1, j] = fnl
-                up[2, j] = fnr
-                up[3, j] = ft
-            if i < ib0:
-                cur = nxt
-                continue
-            if i == 0:
-                for j in range(j0, j1):
-                    out -= lo[0, j] * face_len_dt
-            if i == nx - 1:
-                for j in range(j0, j1):
-                    out += up[0, j] * face_len_dt
-            gh_b = 0.0
-            gnr_b = 0.0
-            gt_b = 0.0
-            for j in range(j0 - 1, j1):
-                # y-face between columns j and j + 1 (transmissive ghosts at 0 and ny)
-                jm = max(j - 1, 0)
-                jl = max(j, 0)
-                jr = min(j + 1, ny - 1)
-                jp = min(j + 2, ny - 1)
-                gh_t, gnl_t, gnr_t, gt_t, s = face_of(
-                    h[i, jm], pc[1, jm], pc[0, jm], h[i, jl], pc[1, jl], pc[0, jl], pc[2, jl],
-                    h[i, jr], pc[1, jr], pc[0, jr], pc[2, jr], h[i, jp], pc[1, jp], pc[0, jp],
-                    gp, g3, g2, 0.0, mus, inv_dx, hdry, hthin, HOLD, GAM, HLLC, ORDER)
-                if s > smax:
-                    smax = s
-                if j + 1 == 0:
-                    out -= gh_t * face_len_dt
-                if j + 1 == ny:
-                    out += gh_t * face_len_dt
-                if j >= j0:
-                    dh = (up[0, j] - lo[0, j]) + (gh_t - gh_b)
-                    dmx = (up[1, j] - lo[2, j]) + (gt_t - gt_b)
-                    dmy = (up[3, j] - lo[3, j]) + (gnl_t - gnr_b)
-                    hnew = h[i, j] - r * dh
-                    mx = hu[i, j] - r * dmx
-                    my = hv[i, j] - r * dmy
-                    h0 = hb[i, j]
-                    if ORDER == 1:
-                        mx, my = relax(hnew, mx, my, dt, p, FRIC)
-                    elif wb > 0.0:
-                        # second Heun stage: average with the step's start, then the source
-                        # and the Coulomb stop (eqs 11-12) once, on the combined state, with
-                        # the full dt (friction applied per stage would let the average of a
-                        # stopped and a moving stage creep on)
-                        hnew = wb * h0 + (1.0 - wb) * hnew
-                        mx = wb * hub[i, j] + (1.0 - wb) * mx
-                        my = wb * hvb[i, j] + (1.0 - wb) * my
-                        mx, my = relax(hnew, mx, my, dt, p, FRIC)
-                    elif hnew < hdry:
-                        mx = 0.0
-                        my = 0.0
-                    hn[i, j] = hnew
-                    hun[i, j] = mx
-                    hvn[i, j] = my
-                    imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j = track(
-                        i, j, hnew, mx, my, h0, p, GAM, imin, imax, jmin, jmax, amax, moving,
-                        changed, bad_i, bad_j)
-                gh_b = gh_t
-                gnr_b = gnr_t
-                gt_b = gt_t
-            cur = nxt
-        store_reductions(red, b, imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j)
-        red[b, _OUT] = out * (1.0 - wb) if wb > 0.0 else out
-        red[b, _SMAX] = smax
+        step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, min(ib0 + bsize, i1), j0, j1,
+                  dt, p, bufs[b], prim[b], red[b])
     return nb
+
+
+@template(STEPPER_TEMPLATES)
+def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p, bufs, prim,
+              red):
+    """:func:`step` for the rows [ib0, ib1) of the window (one block), serially (inlined).
+
+    ``bufs`` (2, 4, ny) and ``prim`` (4, 3, ny) are the block's scratch, ``red`` its row of
+    reductions.
+    """
+    nx, ny = h.shape
+    r = dt / p[P_DX]
+    face_len_dt = dt * p[P_DX]
+    imin = nx
+    imax = -1
+    jmin = ny
+    jmax = -1
+    amax = 0.0
+    moving = 0.0
+    changed = 0.0
+    bad_i = -1.0
+    bad_j = -1.0
+    out = 0.0
+    smax = 0.0
+    cur = 0
+    gp = p[P_GP]
+    inv_dx = 1.0 / p[P_DX]
+    drive = p[P_TAN]
+    mus = p[P_MU]
+    hdry = p[P_HDRY]
+    hthin = p[P_HTHIN]
+    g1 = p[P_G1]
+    g2 = p[P_G2]
+    g3 = p[P_G3]
+    jlo = max(j0 - ORDER, 0)
+    jhi = min(j1 + ORDER, ny)
+    # primitives (u, v, c) of the rows below the block that the first face reads
+    # (ghost rows copy row 0), in a ring of four slots indexed by row % 4
+    for rr in range(ib0 - ORDER, ib0 + ORDER - 1):
+        primitives(h, hu, hv, min(max(rr, 0), nx - 1), jlo, jhi, gp, prim[rr % 4])
+    # Rows ib0-1 .. ib1-1: each computes the primitives of row i + ORDER and the x-face
+    # i + 1/2 once; the first one only provides the face below row ib0.
+    for i in range(ib0 - 1, ib1):
+        nxt = 1 - cur
+        lo = bufs[cur]  # fluxes through the face below row i (i - 1/2)
+        up = bufs[nxt]  # ... and above it (i + 1/2), computed now
+        primitives(h, hu, hv, min(i + ORDER, nx - 1), jlo, jhi, gp,
+                   prim[(i + ORDER) % 4])
+        pm = prim[(i - 1) % 4]  # rows i - 1 .. i + 2 (outer ones read at order 2)
+        pc = prim[i % 4]
+        pn = prim[(i + 1) % 4]
+        pp = prim[(i + 2) % 4]
+        # transmissive edges: ghost rows copy rows 0 and nx - 1
+        im = min(max(i - 1, 0), nx - 1)
+        ic = max(i, 0)
+        inx = min(i + 1, nx - 1)
+        ip = min(i + 2, nx - 1)
+        for j in range(j0, j1):
+            fh, fnl, fnr, ft, s = face_of(
+                h[im, j], pm[0, j], pm[1, j], h[ic, j], pc[0, j], pc[1, j], pc[2, j],
+                h[inx, j], pn[0, j], pn[1, j], pn[2, j], h[ip, j], pp[0, j], pp[1, j],
+                gp, g1, g2, drive, mus, inv_dx, hdry, hthin)
+            if s > smax:
+                smax = s
+            up[0, j] = fh
+            up[1, j] = fnl
+            up[2, j] = fnr
+            up[3, j] = ft
+        if i < ib0:
+            cur = nxt
+            continue
+        if i == 0:
+            for j in range(j0, j1):
+                out -= lo[0, j] * face_len_dt
+        if i == nx - 1:
+            for j in range(j0, j1):
+                out += up[0, j] * face_len_dt
+        gh_b = 0.0
+        gnr_b = 0.0
+        gt_b = 0.0
+        for j in range(j0 - 1, j1):
+            # y-face between columns j and j + 1 (transmissive ghosts at 0 and ny)
+            jm = max(j - 1, 0)
+            jl = max(j, 0)
+            jr = min(j + 1, ny - 1)
+            jp = min(j + 2, ny - 1)
+            gh_t, gnl_t, gnr_t, gt_t, s = face_of(
+                h[i, jm], pc[1, jm], pc[0, jm], h[i, jl], pc[1, jl], pc[0, jl], pc[2, jl],
+                h[i, jr], pc[1, jr], pc[0, jr], pc[2, jr], h[i, jp], pc[1, jp], pc[0, jp],
+                gp, g3, g2, 0.0, mus, inv_dx, hdry, hthin)
+            if s > smax:
+                smax = s
+            if j + 1 == 0:
+                out -= gh_t * face_len_dt
+            if j + 1 == ny:
+                out += gh_t * face_len_dt
+            if j >= j0:
+                dh = (up[0, j] - lo[0, j]) + (gh_t - gh_b)
+                dmx = (up[1, j] - lo[2, j]) + (gt_t - gt_b)
+                dmy = (up[3, j] - lo[3, j]) + (gnl_t - gnr_b)
+                hnew = h[i, j] - r * dh
+                mx = hu[i, j] - r * dmx
+                my = hv[i, j] - r * dmy
+                h0 = hb[i, j]
+                if ORDER == 1:
+                    mx, my = relax(hnew, mx, my, dt, p)
+                elif wb > 0.0:
+                    # second Heun stage: average with the step's start, then the source
+                    # and the Coulomb stop (eqs 11-12) once, on the combined state, with
+                    # the full dt (friction applied per stage would let the average of a
+                    # stopped and a moving stage creep on)
+                    hnew = wb * h0 + (1.0 - wb) * hnew
+                    mx = wb * hub[i, j] + (1.0 - wb) * mx
+                    my = wb * hvb[i, j] + (1.0 - wb) * my
+                    mx, my = relax(hnew, mx, my, dt, p)
+                elif hnew < hdry:
+                    mx = 0.0
+                    my = 0.0
+                hn[i, j] = hnew
+                hun[i, j] = mx
+                hvn[i, j] = my
+                imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j = track(
+                    i, j, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving,
+                    changed, bad_i, bad_j)
+            gh_b = gh_t
+            gnr_b = gnr_t
+            gt_b = gt_t
+        cur = nxt
+    store_reductions(red, imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j)
+    red[_OUT] = out * (1.0 - wb) if wb > 0.0 else out
+    red[_SMAX] = smax
 
 
 def _source_key() -> str:
@@ -318,7 +347,212 @@ def _source_key() -> str:
     return digest.hexdigest()[:16]
 
 
+@template(STEPPER_TEMPLATES)
+def max_speed(h, hu, hv, p):
+    """Largest signal speed over the grid [m/s]."""
+    nx, ny = h.shape
+    a = 0.0
+    for i in range(nx):
+        for j in range(ny):
+            s = cell_speed(h[i, j], hu[i, j], hv[i, j], p)
+            if s > a:
+                a = s
+    return a
+
+
+@template(STEPPER_TEMPLATES)
+def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_steps, p,
+        stop_on_arrest, stop_on_outflow, front_j, front_thr, front, nfront, nthreads,
+        serial_below, margin):
+    """Repeat :func:`step` until arrest, t_end, outflow, failure, max_steps or growth.
+
+    ``win`` (int64[4]: i0, i1, j0, j1) is updated in place; the window only grows.
+    ``front`` (float64[n, 2]) receives (t, x-index position) rows from ``nfront`` on.
+    ``nthreads`` is numba's thread count (4 row blocks per thread); ``serial_below`` > 0
+    (a run on one thread that may use more) ends the loop with :data:`RUN_THREADS`
+    before a step whose window has that many cells or more.  ``margin`` > 0
+    (an open plane) ends the loop with :data:`RUN_GROW` after any step that leaves
+    material within ``margin`` cells of an edge, before it can reach one; 0 (a bounded
+    plane) never does.
+
+    Returns
+    -------
+    tuple
+        (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow_volume,
+        nfront, bad_i, bad_j, dt_last, steps_redone) with (h, hu, hv) the current
+        state.  The next step's speed estimate is the larger of the new state's cell
+        speeds and the last step's face speeds.
+    """
+    nx, ny = h.shape
+    nb_max = 4 * nthreads
+    bufs = np.empty((nb_max, 2, 4, ny))
+    prim = np.empty((nb_max, 4, 3, ny))
+    # stage state of Heun's method (order 2); zero outside the window, like the others
+    if ORDER == 2:
+        h1 = np.zeros((nx, ny))
+    else:
+        h1 = np.zeros((1, 1))
+    hu1 = np.zeros_like(h1)
+    hv1 = np.zeros_like(h1)
+    red = np.empty((nb_max, _NRED))
+    cell_updates = 0
+    outflow = 0.0
+    code = RUN_T_END
+    dt = 0.0
+    redone = 0
+    courant_max = min(CFL_LIMIT, 1.1 * p[P_CFL])
+    bad_i = -1
+    bad_j = -1
+    while True:
+        if steps >= max_steps:
+            code = RUN_MAX_STEPS
+            break
+        if t >= t_end:
+            code = RUN_T_END
+            break
+        if front.shape[0] > 0 and nfront >= front.shape[0]:
+            code = RUN_FRONT_FULL
+            break
+        if amax <= 0.0:
+            dt = t_end - t
+        else:
+            dt = p[P_CFL] * p[P_DX] / amax
+        if t + dt > t_end:
+            dt = t_end - t
+        i0 = win[0]
+        i1 = win[1]
+        j0 = win[2]
+        j1 = win[3]
+        if serial_below > 0 and (i1 - i0) * (j1 - j0) >= serial_below:
+            code = RUN_THREADS  # the window outgrew one thread
+            break
+        # The face signal speeds of this state are known only once its fluxes are: if
+        # they exceed what dt allows, redo the step (from the same state) with a dt
+        # that respects them.  A small excess over the target cfl is tolerated, never
+        # one over the scheme's limit.
+        nb = 0
+        smax = 0.0
+        out_a = 0.0
+        for attempt in range(2):
+            smax = 0.0
+            out_a = 0.0
+            # order 1: q_new = q - dt L(q); order 2 (Heun): q1 = q - dt L(q),
+            # q_new = (q + q1 - dt L(q1)) / 2.  One call site: one inlined kernel.
+            for stage in range(ORDER):
+                if stage == 0:
+                    if ORDER == 1:
+                        dh_, dhu, dhv = hn, hun, hvn
+                    else:
+                        dh_, dhu, dhv = h1, hu1, hv1
+                    sh, shu, shv, w = h, hu, hv, 0.0
+                else:
+                    sh, shu, shv, dh_, dhu, dhv, w = h1, hu1, hv1, hn, hun, hvn, 0.5
+                nb = step(sh, shu, shv, dh_, dhu, dhv, h, hu, hv, w, i0, i1, j0, j1, dt,
+                          p, nb_max, bufs, prim, red)
+                if stage < ORDER - 1:
+                    for b in range(nb):
+                        smax = max(smax, red[b, _SMAX])
+                        out_a += 0.5 * red[b, _OUT]
+            cell_updates += ORDER * (i1 - i0) * (j1 - j0)
+            for b in range(nb):
+                smax = max(smax, red[b, _SMAX])
+            if attempt == 1 or not (dt * smax > courant_max * p[P_DX]):
+                break
+            dt = p[P_CFL] * p[P_DX] / smax
+            redone += 1
+        imin = nx
+        imax = -1
+        jmin = ny
+        jmax = -1
+        moving = False
+        changed = False
+        out = out_a
+        amax = smax
+        for b in range(nb):
+            if red[b, _BAD_I] >= 0.0 and bad_i < 0:
+                bad_i = int(red[b, _BAD_I])
+                bad_j = int(red[b, _BAD_J])
+            imin = min(imin, int(red[b, _IMIN]))
+            imax = max(imax, int(red[b, _IMAX]))
+            jmin = min(jmin, int(red[b, _JMIN]))
+            jmax = max(jmax, int(red[b, _JMAX]))
+            amax = max(amax, red[b, _AMAX])
+            moving = moving or red[b, _MOVING] > 0.0
+            changed = changed or red[b, _CHANGED] > 0.0
+            out += red[b, _OUT]
+        # the new state becomes the current one
+        h, hn = hn, h
+        hu, hun = hun, hu
+        hv, hvn = hvn, hv
+        t += dt
+        steps += 1
+        outflow += out
+        if bad_i >= 0:
+            code = RUN_FAILED
+            break
+        if not full_window and imax >= 0:  # material moves <= 1 cell per stage
+            win[0] = min(win[0], max(imin - ORDER, 0))
+            win[1] = max(win[1], min(imax + 1 + ORDER, nx))
+            win[2] = min(win[2], max(jmin - ORDER, 0))
+            win[3] = max(win[3], min(jmax + 1 + ORDER, ny))
+        if front.shape[0] > 0:
+            pos = -1.0
+            for i in range(win[1] - 1, win[0] - 1, -1):
+                if h[i, front_j] > front_thr:
+                    pos = float(i)
+                    if i + 1 < nx:
+                        hi = h[i, front_j]
+                        hnext = h[i + 1, front_j]
+                        pos += (hi - front_thr) / (hi - hnext)
+                    break
+            front[nfront, 0] = t
+            front[nfront, 1] = pos
+            nfront += 1
+        if stop_on_arrest and not moving and not changed:
+            code = RUN_ARRESTED
+            break
+        if stop_on_outflow and out > p[P_OUT_TOL]:
+            code = RUN_OUTFLOW
+            break
+        if margin > 0 and imax >= 0 and (imin < margin or imax >= nx - margin
+                                         or jmin < margin or jmax >= ny - margin):
+            code = RUN_GROW
+            break
+    return (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow,
+            nfront, bad_i, bad_j, dt, redone)
+
+
 @lru_cache(maxsize=None)
+def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
+    """Every kernel function of one variant, compiled with its switches fixed.
+
+    Parameters are those of :func:`get_kernels`.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        The variant's dispatchers by template name (``run``, ``max_speed``, ``step``,
+        ``relax``, ``face_of``, ...).  All but ``run``, ``step`` and ``max_speed`` are
+        built to be inlined into their callers; they compile on their own only when called
+        from Python (as tests do).
+    """
+    if friction not in (FRICTIONLESS, COULOMB, MU_I) or order not in (1, 2):
+        raise ValueError(f"no kernel variant for friction={friction!r}, order={order!r}")
+    switches = {"FRIC": friction, "HOLD": friction != FRICTIONLESS, "GAM": bool(gamma),
+                "PLUG": not gamma, "HLLC": bool(hllc), "ORDER": order}
+    # numba's on-disk cache keys a function on its qualified name, code and closure, not
+    # on its globals or on the functions it calls: the variant and a hash of the kernel
+    # sources in the name give every variant, and every change to a kernel module, a
+    # cache entry of its own.  (A name per variant also keeps numba from sharing one
+    # environment between two cached variants loaded into one process.)
+    tag = f"f{friction}_g{int(gamma)}_c{int(hllc)}_o{order}_{_source_key()}"
+    templates = {**RIEMANN_TEMPLATES, **FACES_TEMPLATES, **STEPPER_TEMPLATES}
+    return specialise(templates, switches, tag,
+                      jit_options={"run": {"cache": True},
+                                   "step": {"cache": True, "parallel": True},
+                                   "max_speed": {"cache": True}})
+
+
 def get_kernels(friction: int, gamma: bool, hllc: bool, order: int = 1):
     """Compile (or load from cache) the run loop for one set of effects.
 
@@ -340,195 +574,5 @@ def get_kernels(friction: int, gamma: bool, hllc: bool, order: int = 1):
         ``(run, max_speed)``: the run loop (with :func:`step` inlined) and the wave-speed
         function used for the first time step.
     """
-    FRIC = friction
-    GAM = gamma
-    HLLC = hllc
-    HOLD = friction != FRICTIONLESS
-    ORDER = order
-    # numba's on-disk cache keys a function on its own file and closure, not on the
-    # functions it calls in other modules: a hash of the kernel sources in the closure
-    # makes a change to any of them recompile.
-    SOURCE_KEY = _source_key()
-
-    def max_speed(h, hu, hv, p):
-        """Largest signal speed over the grid [m/s]."""
-        nx, ny = h.shape
-        a = 0.0
-        for i in range(nx):
-            for j in range(ny):
-                s = cell_speed(h[i, j], hu[i, j], hv[i, j], p, GAM)
-                if s > a:
-                    a = s
-        return a
-
-    def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_steps, p,
-            stop_on_arrest, stop_on_outflow, front_j, front_thr, front, nfront, nthreads,
-            serial_below, margin):
-        """Repeat :func:`step` until arrest, t_end, outflow, failure, max_steps or growth.
-
-        ``win`` (int64[4]: i0, i1, j0, j1) is updated in place; the window only grows.
-        ``front`` (float64[n, 2]) receives (t, x-index position) rows from ``nfront`` on.
-        ``nthreads`` is numba's thread count (4 row blocks per thread); ``serial_below`` > 0
-        (a run on one thread that may use more) ends the loop with :data:`RUN_THREADS`
-        before a step whose window has that many cells or more.  ``margin`` > 0
-        (an open plane) ends the loop with :data:`RUN_GROW` after any step that leaves
-        material within ``margin`` cells of an edge, before it can reach one; 0 (a bounded
-        plane) never does.
-
-        Returns
-        -------
-        tuple
-            (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow_volume,
-            nfront, bad_i, bad_j, dt_last, steps_redone) with (h, hu, hv) the current
-            state.  The next step's speed estimate is the larger of the new state's cell
-            speeds and the last step's face speeds.
-        """
-        nx, ny = h.shape
-        nb_max = 4 * nthreads + 0 * len(SOURCE_KEY)
-        bufs = np.empty((nb_max, 2, 4, ny))
-        prim = np.empty((nb_max, 4, 3, ny))
-        # stage state of Heun's method (order 2); zero outside the window, like the others
-        if ORDER == 2:
-            h1 = np.zeros((nx, ny))
-        else:
-            h1 = np.zeros((1, 1))
-        hu1 = np.zeros_like(h1)
-        hv1 = np.zeros_like(h1)
-        red = np.empty((nb_max, _NRED))
-        cell_updates = 0
-        outflow = 0.0
-        code = RUN_T_END
-        dt = 0.0
-        redone = 0
-        courant_max = min(CFL_LIMIT, 1.1 * p[P_CFL])
-        bad_i = -1
-        bad_j = -1
-        while True:
-            if steps >= max_steps:
-                code = RUN_MAX_STEPS
-                break
-            if t >= t_end:
-                code = RUN_T_END
-                break
-            if front.shape[0] > 0 and nfront >= front.shape[0]:
-                code = RUN_FRONT_FULL
-                break
-            if amax <= 0.0:
-                dt = t_end - t
-            else:
-                dt = p[P_CFL] * p[P_DX] / amax
-            if t + dt > t_end:
-                dt = t_end - t
-            i0 = win[0]
-            i1 = win[1]
-            j0 = win[2]
-            j1 = win[3]
-            if serial_below > 0 and (i1 - i0) * (j1 - j0) >= serial_below:
-                code = RUN_THREADS  # the window outgrew one thread
-                break
-            # The face signal speeds of this state are known only once its fluxes are: if
-            # they exceed what dt allows, redo the step (from the same state) with a dt
-            # that respects them.  A small excess over the target cfl is tolerated, never
-            # one over the scheme's limit.
-            nb = 0
-            smax = 0.0
-            out_a = 0.0
-            for attempt in range(2):
-                smax = 0.0
-                out_a = 0.0
-                # order 1: q_new = q - dt L(q); order 2 (Heun): q1 = q - dt L(q),
-                # q_new = (q + q1 - dt L(q1)) / 2.  One call site: one inlined kernel.
-                for stage in range(ORDER):
-                    if stage == 0:
-                        if ORDER == 1:
-                            dh_, dhu, dhv = hn, hun, hvn
-                        else:
-                            dh_, dhu, dhv = h1, hu1, hv1
-                        sh, shu, shv, w = h, hu, hv, 0.0
-                    else:
-                        sh, shu, shv, dh_, dhu, dhv, w = h1, hu1, hv1, hn, hun, hvn, 0.5
-                    nb = step(sh, shu, shv, dh_, dhu, dhv, h, hu, hv, w, i0, i1, j0, j1, dt,
-                              p, nb_max, bufs, prim, red, FRIC, HOLD, GAM, HLLC, ORDER)
-                    if stage < ORDER - 1:
-                        for b in range(nb):
-                            smax = max(smax, red[b, _SMAX])
-                            out_a += 0.5 * red[b, _OUT]
-                cell_updates += ORDER * (i1 - i0) * (j1 - j0)
-                for b in range(nb):
-                    smax = max(smax, red[b, _SMAX])
-                if attempt == 1 or not (dt * smax > courant_max * p[P_DX]):
-                    break
-                dt = p[P_CFL] * p[P_DX] / smax
-                redone += 1
-            imin = nx
-            imax = -1
-            jmin = ny
-            jmax = -1
-            moving = False
-            changed = False
-            out = out_a
-            amax = smax
-            for b in range(nb):
-                if red[b, _BAD_I] >= 0.0 and bad_i < 0:
-                    bad_i = int(red[b, _BAD_I])
-                    bad_j = int(red[b, _BAD_J])
-                imin = min(imin, int(red[b, _IMIN]))
-                imax = max(imax, int(red[b, _IMAX]))
-                jmin = min(jmin, int(red[b, _JMIN]))
-                jmax = max(jmax, int(red[b, _JMAX]))
-                amax = max(amax, red[b, _AMAX])
-                moving = moving or red[b, _MOVING] > 0.0
-                changed = changed or red[b, _CHANGED] > 0.0
-                out += red[b, _OUT]
-            # the new state becomes the current one
-            h, hn = hn, h
-            hu, hun = hun, hu
-            hv, hvn = hvn, hv
-            t += dt
-            steps += 1
-            outflow += out
-            if bad_i >= 0:
-                code = RUN_FAILED
-                break
-            if not full_window and imax >= 0:  # material moves <= 1 cell per stage
-                win[0] = min(win[0], max(imin - ORDER, 0))
-                win[1] = max(win[1], min(imax + 1 + ORDER, nx))
-                win[2] = min(win[2], max(jmin - ORDER, 0))
-                win[3] = max(win[3], min(jmax + 1 + ORDER, ny))
-            if front.shape[0] > 0:
-                pos = -1.0
-                for i in range(win[1] - 1, win[0] - 1, -1):
-                    if h[i, front_j] > front_thr:
-                        pos = float(i)
-                        if i + 1 < nx:
-                            hi = h[i, front_j]
-                            hnext = h[i + 1, front_j]
-                            pos += (hi - front_thr) / (hi - hnext)
-                        break
-                front[nfront, 0] = t
-                front[nfront, 1] = pos
-                nfront += 1
-            if stop_on_arrest and not moving and not changed:
-                code = RUN_ARRESTED
-                break
-            if stop_on_outflow and out > p[P_OUT_TOL]:
-                code = RUN_OUTFLOW
-                break
-            if margin > 0 and imax >= 0 and (imin < margin or imax >= nx - margin
-                                             or jmin < margin or jmax >= ny - margin):
-                code = RUN_GROW
-                break
-        return (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow,
-                nfront, bad_i, bad_j, dt, redone)
-
-    # Each variant gets its own name: numba names a compiled function's environment (where
-    # the constants of boxed return values live) after its qualified name, and two cached
-    # closures sharing one name would share one environment when both are loaded from the
-    # disk cache into a process (seen: 'NRT_adapt_ndarray_to_python: descr is NULL').
-    tag = f"f{friction}_g{int(gamma)}_c{int(hllc)}_o{order}"
-    for fn in (max_speed, run):
-        fn.__name__ = f"{fn.__name__}_{tag}"
-        fn.__qualname__ = f"get_kernels.<locals>.{fn.__name__}"
-    max_speed = njit(cache=True, error_model="numpy")(max_speed)
-    run = njit(cache=True, parallel=True, error_model="numpy")(run)
-    return run, max_speed
+    ns = kernel_namespace(friction, gamma, hllc, order)
+    return ns.run, ns.max_speed

@@ -113,7 +113,8 @@ def test_friction_never_reverses_a_velocity(h, mx, my, dt, slope, mui):
     sc = Scene(slope=slope, friction=friction, releases=(Cylinder(0.5, 0.6, 0.05, 0.05),))
     p = kernel_parameters(sc)
     kind = ks.MU_I if mui else ks.COULOMB
-    ox, oy = ks.relax(h, h * mx, h * my, dt, p, kind)
+    relax = ks.kernel_namespace(kind, False, True, 1).relax
+    ox, oy = relax(h, h * mx, h * my, dt, p)
     sx = h * mx + dt * 9.81 * math.sin(slope) * h
     sy = h * my
     assert ox * sx >= 0.0 and oy * sy >= 0.0  # no component changes sign
