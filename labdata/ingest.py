@@ -144,8 +144,11 @@ def _conflicts(store: Store, plan: Plan, force: bool, label: str) -> list[Proble
         bundled = store.bundled_owner(eid)
         user_dirs = store.user_experiments()
         known = store.experiment_ids()
-        has_release = store.has_user_table(eid, "release")
-        has_table = {inp.kind: store.has_user_table(eid, inp.kind) for inp in plan.inputs or []}
+        # one listing: with no lock file yet (a first ingest still writing) separate checks
+        # could see the folder missing for one table and present for the next
+        tables = store.user_tables(eid)
+    has_release = "release" in tables
+    has_table = {inp.kind: inp.kind in tables for inp in plan.inputs or []}
     folded = {n.casefold(): n for n in user_dirs}
     for i in known:
         folded.setdefault(i.casefold(), i)

@@ -234,6 +234,18 @@ class Store:
         """The user store's experiment folders by id (bundled ids with added tables too)."""
         return self._user_dirs()
 
+    def user_tables(self, exp_id: str) -> frozenset[str]:
+        """The kinds of table (``release``, ``perimeter``, ...) the user store holds for exp_id.
+
+        Read from one listing of the experiment's folder, so that the answer is one version
+        even where no lock is held (a store that no ingest has finished creating): an
+        experiment folder appears whole, when its ingest commits.
+        """
+        d = self.user_experiments().get(exp_id)
+        if d is None:
+            return frozenset()
+        return frozenset(f.stem for f in d.glob("*.csv") if f.is_file())
+
     def has_user_table(self, exp_id: str, kind: str) -> bool:
         """Whether the user store holds ``kind`` (``release``, ``perimeter``, ...) for exp_id."""
         d = self.user_experiments().get(exp_id)

@@ -167,3 +167,16 @@ def test_a_reader_waits_for_the_writer(store_with_one, monkeypatch):
         p.start()
         p.join(60)
         assert "is locked by another process" in q.get(timeout=5)
+
+
+def test_user_tables_lists_what_has_user_table_sees(tmp_path):
+    """The one-listing read the duplicate checks use agrees with the per-table check."""
+    src = _sources(tmp_path)
+    store = tmp_path / "store"
+    assert main(["ingest", str(src["a"]), "--store", str(store)]) == 0
+    s = open_store(store)
+    kinds = s.user_tables(EID)
+    assert "release" in kinds and len(kinds) >= 2
+    for kind in ("release", "perimeter", "profile", "front"):
+        assert (kind in kinds) == s.has_user_table(EID, kind)
+    assert s.user_tables("not-there") == frozenset()
