@@ -248,9 +248,7 @@ class Store:
 
     def has_user_table(self, exp_id: str, kind: str) -> bool:
         """Whether the user store holds ``kind`` (``release``, ``perimeter``, ...) for exp_id."""
-        d = self.user_experiments().get(exp_id)
-        name = "release.csv" if kind == "release" else f"{kind}.csv"
-        return d is not None and (d / name).is_file()
+        return kind in self.user_tables(exp_id)
 
     @_locked_read
     def bundled_owner(self, exp_id: str) -> Dataset | None:

@@ -194,8 +194,8 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_ma
     :func:`run` loop; :func:`step_rows` and the face functions are inlined into it.  So
     numba's parallel passes, whose copy propagation grows with the number of blocks times
     the number of copies, see the step and not the run loop as well.  (Compiling
-    ``step_rows`` on its own as well would halve the compile again but made the kernel
-    about 15 % slower: measured, not asserted.)
+    ``step_rows`` on its own too cut the compile from about 38 s to 15-21 s, but made the
+    kernel 15-30 % slower: measured, not asserted.)
     """
     nrows = i1 - i0
     bsize = (nrows + nb_max - 1) // nb_max
