@@ -11,8 +11,7 @@ Local pool
 Worker processes are started with the ``spawn`` method on every platform (fork would copy
 numba's threads and locks; spawn behaves the same on Linux, macOS and Windows).  Each worker
 runs numba on one thread (the pool already uses every core) and ends when the parent
-process ends, by any cause including ``kill -9`` (so do the processes that compile the kernel
-variants before the sweep), in two ways:
+process ends, by any cause including ``kill -9``, in two ways:
 
 * portable: a daemon thread waits on :func:`multiprocessing.parent_process`'s sentinel (a
   pipe the parent holds open on POSIX, the parent's process handle on Windows), which is
@@ -25,8 +24,13 @@ variants before the sweep), in two ways:
 
 The watch starts before the worker imports anything heavy: this module imports numpy, the
 cache and the solver only inside the functions that need them.  A worker is gone within a
-second of its parent on an idle machine; the test allows 10 s on a loaded one.  Scenes are
-submitted largest first (by total release height) so the pool stays busy to the end.
+second of its parent on an idle machine; the test allows 10 s on a loaded one.
+
+The workers first compile the kernel variants the scenes need, once each and in parallel
+(the variant with the most scenes first); a variant's scenes are submitted as soon as it
+is compiled, so they run while other variants compile, and load it from numba's disk
+cache.  Scenes are submitted largest first (by total release height) so the pool stays
+busy to the end.
 
 Dask
 ----
@@ -193,19 +197,60 @@ def _run_dask(keys, scenes, scheduler, finish, progress) -> None:
         client.close()
 
 
-def _run_pool(keys, scenes, n_jobs, finish, progress) -> None:
+def _run_pool(keys, scenes, n_jobs, finish, progress, timing=None) -> None:
+    """Compile each kernel variant the scenes need once, then run its scenes, in one pool.
+
+    The compile tasks go first (the variant with the most scenes first); a variant's
+    scenes are submitted as soon as it is compiled, so they run on the workers that the
+    other compiles leave free, and load the variant from numba's disk cache.
+    ``timing["compile_s"]`` receives the wall time until the last variant was compiled.
+    """
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from slumplab.model.solver import compile_kernels, kernel_flags
     ctx = multiprocessing.get_context("spawn")
     order = sorted(keys, key=lambda k: -sum(getattr(r, "height", 0) for r in scenes[k].releases))
+    by_variant: dict = {}
+    for k in order:
+        by_variant.setdefault(kernel_flags(scenes[k]), []).append(k)
+    t0 = time.monotonic()
     with ProcessPoolExecutor(max_workers=min(n_jobs, len(keys)), mp_context=ctx,
                              initializer=worker_init) as pool:
-        pending = {pool.submit(simulate_scene, scenes[k]): k for k in order}
-        while pending:
+        pending: dict = {}
+        compiling: dict = {}
+
+        def submit(fn, arg, on_error):
+            try:
+                return pool.submit(fn, arg)
+            except Exception as exc:  # the pool broke: a worker died
+                on_error(f"worker process: {type(exc).__name__}: {exc}")
+                return None
+
+        def run_variant(flags):
+            for k in by_variant[flags]:
+                fut = submit(simulate_scene, scenes[k],
+                             lambda msg, k=k: finish(k, failed_record(k, msg, scenes[k])))
+                if fut is not None:
+                    pending[fut] = k
+
+        for flags in sorted(by_variant, key=lambda f: -len(by_variant[f])):
+            # a failed compile needs no record of its own: its scenes then fail, and say why
+            fut = submit(compile_kernels, scenes[by_variant[flags][0]], lambda msg: None)
+            if fut is None:
+                run_variant(flags)
+            else:
+                compiling[fut] = flags
+        while pending or compiling:
             if progress:
                 progress.update(running=min(n_jobs, len(pending)))
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            done, _ = wait([*compiling, *pending], return_when=FIRST_COMPLETED)
             for fut in done:
+                if fut in compiling:
+                    run_variant(compiling.pop(fut))
+                    if not compiling and timing is not None:
+                        timing["compile_s"] = time.monotonic() - t0
+                    continue
                 k = pending.pop(fut)
                 try:
                     rec = fut.result()
@@ -230,8 +275,10 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
         Address of a Dask distributed scheduler; then Dask runs the scenes.
     progress : Progress, optional
     timing : dict, optional
-        Receives ``compile_s``: the wall time spent compiling the kernel variants the
-        scenes to run need, once each and in parallel, before any of them starts.
+        Receives ``compile_s``: the wall time until every kernel variant the scenes to run
+        need was compiled (or loaded from numba's disk cache), once each.  On a local
+        pool the variants compile in parallel and a compiled variant's scenes run while
+        the others compile; in one process each compiles before the first scene.
 
     Returns
     -------
@@ -263,23 +310,22 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
 
     keys = list(todo)
     n_jobs = (os.cpu_count() or 1) if n_jobs is None else max(1, int(n_jobs))
-    if keys and not scheduler:  # workers then load the compiled kernels from numba's disk cache
-        from slumplab.model import compile_variants
-        t_compile = time.monotonic()
-        compile_variants([scenes[k] for k in keys], processes=n_jobs, initializer=worker_init)
-        if timing is not None:
-            timing["compile_s"] = time.monotonic() - t_compile
     if not keys:
         pass
     elif scheduler:
         _run_dask(keys, scenes, scheduler, finish, progress)
     elif n_jobs == 1 or len(keys) == 1:
+        from slumplab.model import compile_variants
+        t_compile = time.monotonic()
+        compile_variants([scenes[k] for k in keys], processes=1)
+        if timing is not None:
+            timing["compile_s"] = time.monotonic() - t_compile
         for k in keys:
             if progress:
                 progress.update(running=1)
             finish(k, simulate_scene(scenes[k]))
     else:
-        _run_pool(keys, scenes, n_jobs, finish, progress)
+        _run_pool(keys, scenes, n_jobs, finish, progress, timing)
     for k in keys:   # never silently missing
         if out.get(todo[k][0]) is None:
             finish(k, failed_record(k, "no result came back from the engine", scenes[k]))

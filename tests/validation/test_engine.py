@@ -85,6 +85,24 @@ def test_a_result_that_never_came_back_is_a_failed_record(monkeypatch):
     assert all(r.status == "failed" and "no result came back" in r.reason for r in out.values())
 
 
+def test_the_pool_compiles_each_variant_once_and_equals_the_serial_path_bit_for_bit():
+    """Scenes of two kernel variants through one pool (compile tasks first, a compiled
+    variant's scenes as soon as it is): the records are those of one process."""
+    from slumplab.model import Coulomb
+    from slumplab.model.solver import kernel_flags
+    coulomb = Coulomb(0.5)
+    jobs = {"a": _scene(0.01), "b": _scene(0.02), "c": _scene(0.02).with_(friction=coulomb),
+            "d": _scene(0.03).with_(friction=coulomb)}
+    assert len({kernel_flags(sc) for sc in jobs.values()}) == 2
+    timing: dict = {}
+    pool = engine.run_scenes(jobs, RunCache(None), n_jobs=2, timing=timing)
+    serial = engine.run_scenes(jobs, RunCache(None), n_jobs=1)
+    assert timing["compile_s"] > 0.0
+    for jid in jobs:
+        assert pool[jid].status != "failed", pool[jid].reason
+        np.testing.assert_array_equal(pool[jid].h, serial[jid].h)
+
+
 def test_scheduler_without_dask_is_a_usage_error(monkeypatch, tmp_path, capsys):
     monkeypatch.setitem(sys.modules, "dask.distributed", None)       # import fails
     rc = main(["validate", "--tiers", "verification", "--scheduler", "tcp://127.0.0.1:1",
