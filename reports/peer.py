@@ -296,8 +296,6 @@ def compare(t_final: float = PEER_T_FINAL, threads: int = 2, repeat: int = 1, **
     """
     import numba
 
-    from slumplab.model import compile_kernels
-
     pyclaw_ver = pyclaw_version()  # fails early, before any timing, when clawpack is missing
     threads_before = numba.get_num_threads()
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))

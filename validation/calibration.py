@@ -374,7 +374,7 @@ def refine(obj: Objective, x0, bounds: dict):
         lo, hi = [bounds[names[0]][0]], [bounds[names[0]][1]]
         fun = obj.residuals
     else:
-        (slo, shi), (dlo, dhi) = bounds["delta_s"], bounds["delta_2"]
+        (slo, shi), (_, dhi) = bounds["delta_s"], bounds["delta_2"]
         lo, hi = [slo, 0.0], [min(shi, dhi), dhi - slo]
         lo += [bounds[n][0] for n in names[2:]]
         hi += [bounds[n][1] for n in names[2:]]

@@ -19,8 +19,6 @@ import math
 import re
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from slumplab import paper
 from slumplab.model import Coulomb, MuI, Outputs, Scene, paper_scene
 

@@ -291,7 +291,7 @@ def write_outputs(result: dict, out: Path) -> None:
         (stage / "calibration.json").write_text(json.dumps(_clean(result), indent=1),
                                                 encoding="utf-8")
         figs = FC.write_figures(result, stage)
-        md = [f"# Friction calibration", "", summary_text(result).replace("\n", "\n\n"), ""]
+        md = ["# Friction calibration", "", summary_text(result).replace("\n", "\n\n"), ""]
         for name in figs:
             md += [f"![{name}]({name})", ""]
         (stage / "report.md").write_text("\n".join(md), encoding="utf-8")
