@@ -194,9 +194,9 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_ma
     :func:`run` loop; :func:`step_rows` is inlined into it by numba, the face functions
     (compiled once each) by LLVM.  So numba's parallel passes, whose copy propagation grows
     with the number of blocks times the number of copies, see the step without the run
-    loop and without copies of the face solver.  Measured (not asserted), cold compile of
-    one variant and the kernel's speed against the face functions inlined by numba: 19 s
-    against 35 s, within 5 %.  Compiling ``step_rows`` on its own too (or having LLVM inline
+    loop and without copies of the face solver.  Measured (not asserted) against the face
+    functions inlined by numba, on two cores: a variant's cold compile 19-30 s against
+    35-50 s, the kernel within 5 %.  Compiling ``step_rows`` on its own too (or having LLVM inline
     it) cut the compile to 15-21 s but made the kernel 15-30 % slower.
     """
     nrows = i1 - i0
@@ -551,8 +551,8 @@ def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
     templates = {**RIEMANN_TEMPLATES, **FACES_TEMPLATES, **STEPPER_TEMPLATES}
     # The face functions are compiled once each and inlined by LLVM (forceinline): inlined
     # by numba, their IR was copied into both face loops of step_rows, and the parallel
-    # passes then worked on those copies.  That halves a variant's cold compile (about 35 s
-    # -> 19 s on two cores) for a kernel within 5 % of the speed (measured: see step).
+    # passes then worked on those copies.  That about halves a variant's cold compile for a
+    # kernel within 5 % of the speed (measured: see step).
     # The stepper's own helpers stay inlined by numba: by LLVM they cost about 10 %.
     face_options = {name: {"forceinline": True} for name in (*RIEMANN_TEMPLATES, *FACES_TEMPLATES)}
     return specialise(templates, switches, tag,
