@@ -196,8 +196,9 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_ma
     with the number of blocks times the number of copies, see the step without the run
     loop and without copies of the face solver.  Measured (not asserted) against the face
     functions inlined by numba, on two cores: a variant's cold compile 19-30 s against
-    35-50 s, the kernel within 5 %.  Compiling ``step_rows`` on its own too (or having LLVM inline
-    it) cut the compile to 15-21 s but made the kernel 15-30 % slower.
+    35-50 s, the kernel within 5 %.  Compiling ``step_rows`` on its own too cut the compile
+    to 15-21 s but made the kernel 15-30 % slower; having LLVM inline it, 17.5 s and
+    10-20 % slower.
     """
     nrows = i1 - i0
     bsize = (nrows + nb_max - 1) // nb_max
@@ -553,7 +554,7 @@ def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
     # by numba, their IR was copied into both face loops of step_rows, and the parallel
     # passes then worked on those copies.  That about halves a variant's cold compile for a
     # kernel within 5 % of the speed (measured: see step).
-    # The stepper's own helpers stay inlined by numba: by LLVM they cost about 10 %.
+    # The stepper's own helpers stay inlined by numba: by LLVM they cost 10-15 %.
     face_options = {name: {"forceinline": True} for name in (*RIEMANN_TEMPLATES, *FACES_TEMPLATES)}
     return specialise(templates, switches, tag,
                       jit_options={**face_options,
