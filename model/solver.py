@@ -162,23 +162,31 @@ class SimulationResult:
 
 
 def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
-    """The compile-time specialisation a scene calls for: (friction, gamma, hllc, order)."""
+    """The compile-time specialisation a scene calls for: (friction, gamma, hllc, order).
+
+    A frictionless scene runs the Coulomb kernel (with mu = 0), and the Coulomb kernel takes
+    shape factors at run time, so ``gamma`` is True only for mu(I) with some shape factor
+    other than 1: the effects that cost run time when compiled in are specialised, the
+    others are not.  Measured, not asserted (``python tools/kernel_ab.py c185c42``: these
+    kernels against the fully specialised ones of 0.2.0, interleaved in one process, on
+    two cores): the same bits, and times within the machine's noise (medians of 30 runs:
+    Coulomb 0.96-1.03, mu(I) 0.98-1.04, frictionless 1.02, Coulomb with shape factors 0.93,
+    the old kernels against themselves 0.92-1.00).  Shape factors at run time in the mu(I)
+    kernel too cost it about 7 % (a trial), so that one flag stays.
+    """
     fr = scene.friction
-    if isinstance(fr, Frictionless):
-        kind = ks.FRICTIONLESS
-    elif isinstance(fr, Coulomb):
-        kind = ks.COULOMB
-    elif isinstance(fr, MuI):
-        kind = ks.MU_I
-    else:  # pragma: no cover - Scene validates
-        raise TypeError(fr)
-    return (kind, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc", scene.order)
+    if isinstance(fr, (Frictionless, Coulomb)):
+        return (ks.COULOMB, False, scene.scheme == "hllc", scene.order)
+    if isinstance(fr, MuI):
+        return (ks.MU_I, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc",
+                scene.order)
+    raise TypeError(fr)  # pragma: no cover - Scene validates
 
 
 def variant_name(flags: tuple[int, bool, bool, int]) -> str:
     """A readable name of a kernel variant, e.g. ``"coulomb-hllc-o1"``, ``"mui-gamma-hll-o2"``."""
     kind, gamma, hllc, order = flags
-    law = {ks.FRICTIONLESS: "none", ks.COULOMB: "coulomb", ks.MU_I: "mui"}[kind]
+    law = {ks.COULOMB: "coulomb", ks.MU_I: "mui"}[kind]
     return f"{law}{'-gamma' if gamma else ''}-{'hllc' if hllc else 'hll'}-o{order}"
 
 

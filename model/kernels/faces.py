@@ -6,8 +6,11 @@ reconstruct them (first order next to a dry cell).  The flux itself is the Riema
 solver's (:func:`model.kernels.riemann.face_flux_c`).
 
 The functions are templates (:mod:`model.kernels.variants`) reading the compile-time
-switches ``HOLD`` (held faces, i.e. any friction), ``GAM`` (some shape factor differs from
-1) and ``ORDER`` (1 or 2) as globals.
+switches as globals: ``HOLD`` (friction is certain, as under mu(I): every face may be
+held; otherwise a face is held only where ``mus > 0``, so that the Coulomb kernel with
+``mu = 0`` is frictionless), ``GAM`` (shape factors handled: a face where one differs
+from 1 takes the Riemann solver's clone with shape factors, ``face_flux_gam``, every other
+face the plug-flow clone ``face_flux_c``) and ``ORDER`` (1 or 2).
 """
 
 from __future__ import annotations
@@ -16,6 +19,9 @@ import math
 
 from .riemann import face_flux_c  # noqa: F401 - bound in every variant's namespace
 from .variants import template
+
+#: Placeholder: every variant binds its own clone of the Riemann solver with shape factors.
+face_flux_gam = face_flux_c
 
 #: Templates of this module, by name.
 FACES_TEMPLATES: dict = {}
@@ -36,29 +42,28 @@ def face(hcL, ucL, vcL, hcR, ucR, vcR, hL, unL, utL, cL, hR, unR, utR, cR, gp, g
     (``h*``, ``un*``, ``ut*`` and sound speed ``c*``): the cell values themselves at first
     order, the MUSCL reconstruction at second order, so a resting deposit is held the same
     way by both.  A face between two cells below the dry threshold is closed (they keep
-    their mass).  A face between two cells at rest (velocity exactly 0; a dry cell is at
-    rest) is held when friction can hold the force across it,
+    their mass).  With friction (``mus > 0``), a face between two cells at rest (velocity
+    exactly 0; a dry cell is at rest) is held when friction can hold the force across it,
     ``|(h_L - h_R)/dx + n_x tan(theta)| <= mu_s``: no mass, no tangential momentum, only
     each side's own hydrostatic pressure.
     """
     if hcL < hdry and hcR < hdry:
         return 0.0, 0.0, 0.0, 0.0, 0.0
-    if HOLD:
+    if HOLD or mus > 0.0:
         if ucL == 0.0 and vcL == 0.0 and ucR == 0.0 and vcR == 0.0:
             if hcL == 0.0 and hcR == 0.0:
                 return 0.0, 0.0, 0.0, 0.0, 0.0
             if abs((hcL - hcR) * inv_dx + drive) <= mus:
                 return 0.0, 0.5 * gp * hcL * hcL, 0.5 * gp * hcR * hcR, 0.0, 0.0
-    gn = 1.0
-    gt = 1.0
-    if GAM and hcL >= hthin and hcR >= hthin:
+    if GAM and (gam_n != 1.0 or gam_t != 1.0) and hcL >= hthin and hcR >= hthin:
         # Shape factors act only where the layer is thick: at a thin front the upwind
         # momentum flux gam h u^2 would hand each newly wetted cell gam times the velocity
         # of the one behind it (a runaway); plug flow (gam = 1) at the tip is also what
-        # Hogg & Pritchard (2004) argue the front condition needs.
-        gn = gam_n
-        gt = gam_t
-    fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, gn, gt)
+        # Hogg & Pritchard (2004) argue the front condition needs.  Every other face takes
+        # the plug-flow clone, with no Gamma arithmetic compiled in.
+        fh, fn, ft, s = face_flux_gam(hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t)
+    else:
+        fh, fn, ft, s = face_flux_c(hL, unL, utL, cL, hR, unR, utR, cR, gp, 1.0, 1.0)
     return fh, fn, fn, ft, s
 
 

@@ -3,9 +3,12 @@
 :func:`get_kernels` builds, once per combination of effects, a run loop and the parallel
 step kernel it calls, specialised at compile time on:
 
-* the friction law (none, Coulomb, mu(I)): no friction arithmetic when frictionless, no
-  inertial number under Coulomb friction;
-* whether any shape factor differs from 1: no Gamma arithmetic otherwise;
+* the friction law, Coulomb or mu(I): no inertial number under Coulomb friction.  A
+  frictionless scene runs the Coulomb kernel with ``mu = 0``, which skips the friction
+  and the held faces at run time;
+* for mu(I), whether any shape factor differs from 1: no Gamma arithmetic otherwise.  The
+  Coulomb kernel always takes shape factors at run time: a face whose factors differ from
+  1 calls a Riemann-solver clone with them, every other face the plug-flow clone;
 * the Riemann solver (HLLC or HLL);
 * the order (1: cell values at the faces; 2: MUSCL reconstruction and Heun's method).
 
@@ -43,8 +46,9 @@ from .faces import FACES_TEMPLATES, face_of  # noqa: F401 - face_of: bound in ev
 from .riemann import RIEMANN_TEMPLATES
 from .variants import specialise, template
 
-# Friction kinds (compile-time constants).
-FRICTIONLESS, COULOMB, MU_I = 0, 1, 2
+# Friction kinds of the kernel variants (compile-time constants); a frictionless scene runs
+# the Coulomb kernel with mu = 0.
+COULOMB, MU_I = 1, 2
 
 # Run-loop exit codes.
 RUN_ARRESTED = 0
@@ -97,7 +101,7 @@ def cell_speed(h, mx, my, p):
         return 0.0
     c2 = p[P_GP] * h
     inv = 1.0 / h
-    if GAM:
+    if GAM and (p[P_G1] != 1.0 or p[P_G3] != 1.0):  # shape factors in play
         u = abs(mx) * inv
         v = abs(my) * inv
         g1 = p[P_G1]
@@ -113,17 +117,19 @@ def relax(hnew, mx, my, dt, p):
     """Source and friction after the hyperbolic update (paper eqs 11-12).
 
     The down-slope gravity source is always applied: on a flat plane it adds exactly 0
-    (``g sin 0 = 0``), which costs one multiply-add and saves a compiled variant.
+    (``g sin 0 = 0``), which costs one multiply-add and saves a compiled variant.  Coulomb
+    friction with ``mu = 0`` (a frictionless scene) is the source alone.
     """
     if hnew < p[P_HDRY]:
         return 0.0, 0.0
     mx = mx + dt * p[P_GSIN] * hnew
-    if FRIC == FRICTIONLESS:
-        return mx, my
-    mnorm = math.sqrt(mx * mx + my * my)
     if FRIC == COULOMB:
         mu = p[P_MU]
+        if mu == 0.0:
+            return mx, my
+        mnorm = math.sqrt(mx * mx + my * my)
     else:
+        mnorm = math.sqrt(mx * mx + my * my)
         speed = mnorm / hnew
         inertial = 2.5 * speed * p[P_D] / (hnew * math.sqrt(p[P_GP] * hnew))
         mu = p[P_MU] + (p[P_MU2] - p[P_MU]) * inertial / (p[P_I0] + inertial)
@@ -525,7 +531,6 @@ def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_st
             nfront, bad_i, bad_j, dt, redone)
 
 
-@lru_cache(maxsize=None)
 def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
     """Every kernel function of one variant, compiled with its switches fixed.
 
@@ -539,10 +544,17 @@ def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
         built to be inlined into their callers; they compile on their own only when called
         from Python (as tests do).
     """
-    if friction not in (FRICTIONLESS, COULOMB, MU_I) or order not in (1, 2):
+    if friction not in (COULOMB, MU_I) or order not in (1, 2):
         raise ValueError(f"no kernel variant for friction={friction!r}, order={order!r}")
-    switches = {"FRIC": friction, "HOLD": friction != FRICTIONLESS, "GAM": bool(gamma),
-                "PLUG": not gamma, "HLLC": bool(hllc), "ORDER": order}
+    # a Coulomb kernel always takes shape factors at run time (one variant, with or without)
+    return _variant(friction, bool(gamma) or friction == COULOMB, bool(hllc), order)
+
+
+@lru_cache(maxsize=None)
+def _variant(friction: int, gamma: bool, hllc: bool, order: int):
+    """:func:`kernel_namespace` for one variant, its arguments normalised (built once)."""
+    switches = {"FRIC": friction, "HOLD": friction == MU_I, "GAM": gamma, "PLUG": True,
+                "HLLC": bool(hllc), "ORDER": order}
     # numba's on-disk cache keys a function on its qualified name, code and closure, not
     # on its globals or on the functions it calls: the variant and a hash of the kernel
     # sources in the name give every variant, and every change to a kernel module, a
@@ -556,7 +568,10 @@ def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
     # kernel within 5 % of the speed (measured: see step).
     # The stepper's own helpers stay inlined by numba: by LLVM they cost 10-15 %.
     face_options = {name: {"forceinline": True} for name in (*RIEMANN_TEMPLATES, *FACES_TEMPLATES)}
-    return specialise(templates, switches, tag,
+    # the Riemann solver with shape factors, for the faces that have them (GAM)
+    gam = specialise(RIEMANN_TEMPLATES, {"HLLC": bool(hllc), "PLUG": False}, tag + "_gam",
+                     jit_options=face_options)
+    return specialise(templates, switches, tag, bind={"face_flux_gam": gam.face_flux_c},
                       jit_options={**face_options,
                                    "run": {"cache": True},
                                    "step": {"cache": True, "parallel": True},
@@ -569,9 +584,10 @@ def get_kernels(friction: int, gamma: bool, hllc: bool, order: int = 1):
     Parameters
     ----------
     friction : int
-        FRICTIONLESS, COULOMB or MU_I.
+        COULOMB (also for a frictionless scene, with mu = 0) or MU_I.
     gamma : bool
-        Some shape factor differs from 1.
+        Some shape factor differs from 1 (the Coulomb kernel handles shape factors either
+        way: the flag makes a difference to mu(I) only).
     hllc : bool
         HLLC (True) or HLL (False) fluxes.
     order : int

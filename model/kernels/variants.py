@@ -37,7 +37,8 @@ def template(registry: dict):
     return record
 
 
-def specialise(templates: dict, switches: dict, tag: str, jit_options: dict | None = None):
+def specialise(templates: dict, switches: dict, tag: str, jit_options: dict | None = None,
+               bind: dict | None = None):
     """Compile-ready clones of ``templates`` for one set of ``switches``.
 
     Parameters
@@ -53,6 +54,10 @@ def specialise(templates: dict, switches: dict, tag: str, jit_options: dict | No
     jit_options : dict of str to dict, optional
         numba options per template name; a template without an entry is compiled with
         ``inline="always"`` (inlined into its caller, never called on its own).
+    bind : dict of str to dispatcher, optional
+        Further globals of the clones, bound to compiled functions made elsewhere (e.g. a
+        clone of other templates, with other switches); they replace the kernel modules'
+        own binding of the name.
 
     Returns
     -------
@@ -63,14 +68,16 @@ def specialise(templates: dict, switches: dict, tag: str, jit_options: dict | No
     if unknown:
         raise ValueError(f"unknown kernel switches: {sorted(unknown)}")
     jit_options = jit_options or {}
+    bind = bind or {}
     namespace: dict = {}
     for fn in templates.values():
         for name, value in fn.__globals__.items():
-            if name in templates or name in SWITCHES or name.startswith("__"):
+            if name in templates or name in SWITCHES or name in bind or name.startswith("__"):
                 continue
             if namespace.setdefault(name, value) is not value:
                 raise ValueError(f"kernel modules bind the global {name!r} differently")
     namespace.update(switches)
+    namespace.update(bind)
     namespace["__builtins__"] = builtins
     out = {}
     for name, fn in templates.items():

@@ -75,8 +75,9 @@ def run(args) -> int:
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         "cpus": __import__("os").cpu_count(),
         "numba": numba.__version__,
-        # compile (or load from numba's disk cache) per kernel variant [s]
-        "compile_s": {variants[name]: s for name, s in compile_s.items()},
+        # compile (or load from numba's disk cache) per kernel variant [s]; a variant two
+        # cases share (the wet scene is frictionless: the Coulomb kernel) keeps its first
+        "compile_s": {v: compile_s[name] for name, v in reversed(variants.items())},
         "threads": {},
     }
     for n in threads:

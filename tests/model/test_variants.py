@@ -53,7 +53,8 @@ def test_templates_that_bind_one_name_differently_are_refused():
 
 
 def test_the_friction_switch_selects_the_law():
-    """The relax clones of the three laws differ as the laws do (same inputs)."""
+    """The relax clones of the two laws differ as the laws do (same inputs); the Coulomb
+    clone with mu = 0 (a frictionless scene) leaves the momentum as it is."""
     p = np.zeros(ks.N_PARAMS)
     p[ks.P_GP] = 9.81
     p[ks.P_MU] = math.tan(math.radians(20.0))
@@ -62,15 +63,25 @@ def test_the_friction_switch_selects_the_law():
     p[ks.P_D] = 5e-4
     h, mx, my, dt = 0.01, 0.02, 0.0, 1e-3
     got = {kind: ks.kernel_namespace(kind, False, True, 1).relax(h, mx, my, dt, p)[0]
-           for kind in (ks.FRICTIONLESS, ks.COULOMB, ks.MU_I)}
-    assert got[ks.FRICTIONLESS] == mx  # no friction, flat plane: unchanged
+           for kind in (ks.COULOMB, ks.MU_I)}
     coulomb = mx * (1.0 - dt * p[ks.P_MU] * 9.81 * h / mx)
     assert got[ks.COULOMB] == pytest.approx(coulomb, rel=1e-15)
     assert got[ks.MU_I] < got[ks.COULOMB]  # mu(I) >= mu_s: more friction
+    p[ks.P_MU] = 0.0
+    assert ks.kernel_namespace(ks.COULOMB, False, True, 1).relax(h, mx, my, dt, p) == (mx, my)
+
+
+def test_the_coulomb_kernel_is_one_variant_with_or_without_shape_factors():
+    assert ks.kernel_namespace(ks.COULOMB, False, True, 1) is ks.kernel_namespace(
+        ks.COULOMB, True, True, 1)
+    assert ks.kernel_namespace(ks.MU_I, False, True, 1) is not ks.kernel_namespace(
+        ks.MU_I, True, True, 1)
 
 
 def test_a_variant_outside_the_set_is_refused():
     with pytest.raises(ValueError, match="no kernel variant"):
         ks.kernel_namespace(7, False, True, 1)
+    with pytest.raises(ValueError, match="no kernel variant"):
+        ks.kernel_namespace(0, False, True, 1)  # no frictionless kernel: Coulomb, mu = 0
     with pytest.raises(ValueError, match="no kernel variant"):
         ks.kernel_namespace(ks.COULOMB, False, True, 3)

@@ -88,11 +88,11 @@ def test_a_result_that_never_came_back_is_a_failed_record(monkeypatch):
 def test_the_pool_compiles_each_variant_once_and_equals_the_serial_path_bit_for_bit():
     """Scenes of two kernel variants through one pool (compile tasks first, a compiled
     variant's scenes as soon as it is): the records are those of one process."""
-    from slumplab.model import Coulomb
+    from slumplab.model import MuI
     from slumplab.model.solver import kernel_flags
-    coulomb = Coulomb(0.5)
-    jobs = {"a": _scene(0.01), "b": _scene(0.02), "c": _scene(0.02).with_(friction=coulomb),
-            "d": _scene(0.03).with_(friction=coulomb)}
+    mui = MuI(0.4, 0.5)
+    jobs = {"a": _scene(0.01), "b": _scene(0.02), "c": _scene(0.02).with_(friction=mui),
+            "d": _scene(0.03).with_(friction=mui)}
     assert len({kernel_flags(sc) for sc in jobs.values()}) == 2
     timing: dict = {}
     pool = engine.run_scenes(jobs, RunCache(None), n_jobs=2, timing=timing)
