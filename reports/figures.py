@@ -12,6 +12,11 @@ import base64
 import contextlib
 import io
 import math
+import multiprocessing
+import os
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 import matplotlib
 import numpy as np
@@ -324,6 +329,49 @@ def to_png_base64(fig) -> str:
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
+_BATCH: list = []  # the figures render_png_base64 hands to its forked processes
+
+
+def _render_one(i: int) -> str:
+    with style():
+        return to_png_base64(_BATCH[i])
+
+
+def render_png_base64(figs, processes: int | None = None) -> list[str]:
+    """:func:`to_png_base64` of many figures (drawn inside :func:`style`), in parallel.
+
+    Rendering (text layout and rasterising, twice per figure for the tight bounding box)
+    is most of a report's drawing time.  Where the platform can fork, ``processes``
+    (default: the number of CPUs) forked copies of this process render the figures, which
+    they inherit, and send back only the PNG text; elsewhere, or if a forked process dies,
+    they are rendered here.  Either way the result is the same bytes, in the order given.
+    """
+    figs = list(figs)
+    n = min(len(figs), processes or os.cpu_count() or 1)
+    if n > 1 and "fork" in multiprocessing.get_all_start_methods():
+        global _BATCH
+        _BATCH = figs
+        # the figures with the most panels first, so that no process is left with one last
+        order = sorted(range(len(figs)), key=lambda i: -len(figs[i].axes))
+        try:
+            with warnings.catch_warnings():
+                # Python >= 3.12 warns of fork in a process with threads (numba's, a
+                # progress thread): the forked process only draws, it takes no lock of theirs
+                warnings.simplefilter("ignore", DeprecationWarning)
+                with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as pool:
+                    pngs = list(pool.map(_render_one, order))
+            out = [""] * len(figs)
+            for i, png in zip(order, pngs):
+                out[i] = png
+            return out
+        except (BrokenProcessPool, OSError):
+            pass  # rendered here, below
+        finally:
+            _BATCH = []
+    with style():
+        return [to_png_base64(f) for f in figs]
+
+
 def new_figure(ncols=1, figsize=None):
     """A figure and its axes (use inside :func:`style`)."""
     fig = Figure(figsize=figsize or (5.0 * ncols, 3.6))
@@ -332,5 +380,5 @@ def new_figure(ncols=1, figsize=None):
 
 
 __all__ = ["style", "deposit_contours", "centreline_profile", "front_series", "runout_vs_mass",
-           "aspect_vs_slope", "error_heatmap", "scaling_plot", "to_png_base64", "new_figure",
-           "error_vs_time"]
+           "aspect_vs_slope", "error_heatmap", "scaling_plot", "to_png_base64", "render_png_base64",
+           "new_figure", "error_vs_time"]

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .document import Figure
-from .figures import _ax, new_figure, style, to_png_base64
+from .figures import _ax, new_figure, render_png_base64, style
 
 
 def profile_curves(curves, *, ax=None, xlabel="x [cm]", title="", xlim=None):
@@ -110,6 +110,13 @@ def reproduction_figures(result) -> list[Figure]:
 
     Figures whose runs are missing are left out.  Drawn inside :func:`reports.figures.style`.
     """
+    drafts = reproduction_drafts(result)
+    return [Figure(caption, png) for (caption, _), png in
+            zip(drafts, render_png_base64([fig for _, fig in drafts]))]
+
+
+def reproduction_drafts(result) -> list[tuple]:
+    """:func:`reproduction_figures` as (caption, matplotlib figure) pairs, not yet rendered."""
     pts = result.reproduction_points
     fits = result.scaling_fits
     out = []
@@ -118,7 +125,7 @@ def reproduction_figures(result) -> list[Figure]:
         with style():
             fig, ax = new_figure()
             plot(ax)
-            out.append(Figure(caption, to_png_base64(fig)))
+            out.append((caption, fig))
 
     f17 = fits.get("fig17") or {}
     if f17.get("yx"):
@@ -156,4 +163,5 @@ def reproduction_figures(result) -> list[Figure]:
     return out
 
 
-__all__ = ["profile_curves", "normalised_fronts", "yx_collapse", "reproduction_figures"]
+__all__ = ["profile_curves", "normalised_fronts", "yx_collapse", "reproduction_figures",
+           "reproduction_drafts"]

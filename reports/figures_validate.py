@@ -17,7 +17,7 @@ from slumplab.validation.metrics import model_perimeter
 
 from . import figures as F
 from .document import Figure
-from .figures_reproduction import reproduction_figures
+from .figures_reproduction import reproduction_drafts
 
 #: Section keys of :func:`build_figures`, as :func:`~slumplab.reports.document.build_document`
 #: places them.
@@ -26,8 +26,10 @@ MAX_EXPERIMENTS = 8     # deposits / profiles / fronts drawn for at most this ma
 MAX_CURVES = 8          # parameter sets per profile / front plot
 
 
-def _figure(caption, fig) -> Figure:
-    return Figure(caption, F.to_png_base64(fig))
+def _figure(caption, fig) -> tuple:
+    """A drawn figure and its caption, rendered to PNG by :func:`build_figures` (all at
+    once, in parallel)."""
+    return caption, fig
 
 
 def _best(infos):
@@ -73,7 +75,7 @@ def _experiment_figures(result, eid, infos, figs) -> None:
         figs["fronts"].append(_figure(f"{eid}: front position against time (Fig. 14)", fig))
 
 
-def _trend_figures(by_exp, grain) -> list[Figure]:
+def _trend_figures(by_exp, grain) -> list[tuple]:
     """x_d against M (Fig. 12) and y_inf/x_inf against slope (Fig. 13) for one grain size
     [um]: the best fit per slope and the lab, where measured."""
     pts = []
@@ -102,7 +104,7 @@ def _trend_figures(by_exp, grain) -> list[Figure]:
     return out
 
 
-def _scaling_figures(result) -> list[Figure]:
+def _scaling_figures(result) -> list[tuple]:
     """The Section V scalings (Figs. 18a, 18b, 19) of the Coulomb reproduction runs."""
     rp = [p for p in result.reproduction_points
           if p["model"] == "coulomb" and "fig17" in p.get("figures", ("fig17",))]
@@ -128,7 +130,7 @@ def _scaling_figures(result) -> list[Figure]:
                     "their fitted power laws", fig)]
 
 
-def _heatmap(result) -> Figure:
+def _heatmap(result) -> tuple:
     em = result.error_matrix
     values = np.array(em["values"], dtype=float) if em.get("values") else np.zeros((0, 0))
     fig, ax = F.new_figure()
@@ -162,9 +164,11 @@ def build_figures(result) -> dict:
         for grain in sorted({round(i["grain_diameter"] * 1e6) for i in result.cases}):
             figs["trends"] += _trend_figures(by_exp, grain)
         figs["scaling"] += _scaling_figures(result)
-        figs["reproduction"] += reproduction_figures(result)
+        figs["reproduction"] += reproduction_drafts(result)
         figs["heatmap"].append(_heatmap(result))
-    return figs
+    drafts = [d for k in KEYS for d in figs[k]]
+    pngs = iter(F.render_png_base64([fig for _, fig in drafts]))
+    return {k: [Figure(caption, next(pngs)) for caption, _ in figs[k]] for k in KEYS}
 
 
 __all__ = ["KEYS", "build_figures"]

@@ -153,3 +153,27 @@ def test_figures_take_ax_and_return_it():
     assert png.startswith("iVBOR")                 # PNG magic, base64
     import matplotlib
     assert matplotlib.rcParams["axes.grid"] is False   # the style was not left global
+
+
+def test_figures_rendered_in_forked_processes_are_those_rendered_here(monkeypatch):
+    """render_png_base64: the same PNG bytes, in the order given, forked or not; a forked
+    process that dies leaves the figures to be rendered here."""
+    with F.style():
+        figs = []
+        for k in range(3):
+            fig, axes = F.new_figure(ncols=1 + k % 2)
+            for ax in np.atleast_1d(axes):
+                F.scaling_plot([0.1, 0.2, 0.4], [0.1 * (k + 1), 0.2, 0.4], ax=ax, title=f"f{k}")
+            figs.append(fig)
+        here = [F.to_png_base64(f) for f in figs]
+    assert len(set(here)) == 3
+    assert F.render_png_base64(figs, processes=1) == here
+    assert F.render_png_base64(figs, processes=2) == here
+
+    monkeypatch.setattr(F, "_render_one", _die)
+    assert F.render_png_base64(figs, processes=2) == here
+
+
+def _die(i):  # a forked renderer that dies (module level: it is sent by name)
+    import os
+    os._exit(1)
