@@ -158,13 +158,14 @@ def test_front_series_only_when_asked():
     assert x[-1] > 0.1  # the front ran out down-slope
 
 
-# slow: the shape-factor kernel variant is compiled by no other default test (about a
-# minute of numba compile from a cold cache); `pytest -m slow` runs it.
-@pytest.mark.slow
 def test_shape_factors_run_and_conserve_mass():
+    """Shape factors under Coulomb friction are run-time parameters of the Coulomb kernel
+    (no variant of their own): they change the deposit, keep the mass and the symmetry."""
     res = simulate(_paper(0, Coulomb(math.radians(30)), gamma=(1.25, 1.25, 1.25)))
     assert res.status == "arrested" and abs(res.mass_relative_error) < 1e-12
     np.testing.assert_array_equal(res.h, res.h[:, ::-1])
+    plug = simulate(_paper(0, Coulomb(math.radians(30))))
+    assert not np.array_equal(res.h, plug.h)
 
 
 def test_several_columns_collide_cleanly():
