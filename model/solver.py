@@ -168,8 +168,8 @@ def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
     shape factors at run time, so ``gamma`` is True only for mu(I) with some shape factor
     other than 1: the effects that cost run time when compiled in are specialised, the
     others are not.  Measured, not asserted (``python tools/kernel_ab.py c185c42``: these
-    kernels against the fully specialised ones of 0.2.0, interleaved in one process, on
-    two cores): the same bits, and times within the machine's noise (medians of 30 runs:
+    kernels against the fully specialised ones of c185c42, interleaved in one process, on
+    one thread): the same bits, and times within the machine's noise (medians of 30 runs:
     Coulomb 0.96-1.03, mu(I) 0.98-1.04, frictionless 1.02, Coulomb with shape factors 0.93,
     the old kernels against themselves 0.92-1.00).  Shape factors at run time in the mu(I)
     kernel too cost it about 7 % (a trial), so that one flag stays.

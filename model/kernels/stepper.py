@@ -123,13 +123,12 @@ def relax(hnew, mx, my, dt, p):
     if hnew < p[P_HDRY]:
         return 0.0, 0.0
     mx = mx + dt * p[P_GSIN] * hnew
+    if FRIC == COULOMB and p[P_MU] == 0.0:
+        return mx, my
+    mnorm = math.sqrt(mx * mx + my * my)
     if FRIC == COULOMB:
         mu = p[P_MU]
-        if mu == 0.0:
-            return mx, my
-        mnorm = math.sqrt(mx * mx + my * my)
     else:
-        mnorm = math.sqrt(mx * mx + my * my)
         speed = mnorm / hnew
         inertial = 2.5 * speed * p[P_D] / (hnew * math.sqrt(p[P_GP] * hnew))
         mu = p[P_MU] + (p[P_MU2] - p[P_MU]) * inertial / (p[P_I0] + inertial)

@@ -71,13 +71,16 @@ def run(args) -> int:
     compile_s = {name: compile_kernels(sc) for name, sc in cases.items()}
     compile_s["wet"] = compile_kernels(wet)
     variants = {name: variant_name(kernel_flags(sc)) for name, sc in {**cases, "wet": wet}.items()}
+    # compile (or load from numba's disk cache) per kernel variant [s]; a variant two cases
+    # share (the wet scene is frictionless: the Coulomb kernel) keeps its first case's time
+    per_variant: dict = {}
+    for name, v in variants.items():
+        per_variant.setdefault(v, compile_s[name])
     out = {
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         "cpus": __import__("os").cpu_count(),
         "numba": numba.__version__,
-        # compile (or load from numba's disk cache) per kernel variant [s]; a variant two
-        # cases share (the wet scene is frictionless: the Coulomb kernel) keeps its first
-        "compile_s": {v: compile_s[name] for name, v in reversed(variants.items())},
+        "compile_s": per_variant,
         "threads": {},
     }
     for n in threads:
