@@ -78,12 +78,30 @@ def disc_cell_fractions(xc: float, yc: float, radius: float, dx: float, nx: int,
         when the disc lies inside the grid.
     """
     frac = np.zeros((nx, ny))
+    box, f = _disc_box(xc, yc, radius, dx, nx, ny, start)
+    if f is not None:
+        frac[box] = f
+    return frac
+
+
+def _disc_box(xc: float, yc: float, radius: float, dx: float, nx: int, ny: int,
+              start: int = 0) -> tuple[tuple[slice, slice], np.ndarray | None]:
+    """:func:`disc_cell_fractions` on the cells the disc can touch only.
+
+    Returns
+    -------
+    box : tuple of slice
+        The grid's cells ``box`` (rows, columns) that may be covered; every other cell's
+        fraction is 0.
+    f : numpy.ndarray or None
+        The fractions of the cells of ``box`` (None where the disc misses the grid).
+    """
     i0 = max(int(math.floor((xc - radius) / dx)) - 1, start)
     i1 = min(int(math.ceil((xc + radius) / dx)) + 1, start + nx)
     j0 = max(int(math.floor((yc - radius) / dx)) - 1, start)
     j1 = min(int(math.ceil((yc + radius) / dx)) + 1, start + ny)
     if i0 >= i1 or j0 >= j1:
-        return frac
+        return (slice(0, 0), slice(0, 0)), None
     xe = np.arange(i0, i1 + 1) * dx - xc  # cell edges relative to the centre
     ye = np.arange(j0, j1 + 1) * dx - yc
     q = _quadrant_area(xe[:, None], ye[None, :], radius)
@@ -103,8 +121,7 @@ def disc_cell_fractions(xc: float, yc: float, radius: float, dx: float, nx: int,
     noise = 64.0 * np.finfo(float).eps * max((radius / dx) ** 2, 1.0)
     f[f < noise] = 0.0
     f[f > 1.0 - noise] = 1.0
-    frac[i0 - start:i1 - start, j0 - start:j1 - start] = f
-    return frac
+    return (slice(i0 - start, i1 - start), slice(j0 - start, j1 - start)), f
 
 
 def _box_fractions(rel: Box, dx: float, nx: int, ny: int, start: int = 0) -> np.ndarray:
@@ -113,6 +130,12 @@ def _box_fractions(rel: Box, dx: float, nx: int, ny: int, start: int = 0) -> np.
     Edges are integers in cell units, so a box aligned with the grid covers its cells by
     exactly 1 (fractions within 1e-12 of 0 or 1 are snapped: they are round-off of x/dx).
     """
+    ox, oy = _box_overlaps(rel, dx, nx, ny, start)
+    return ox[:, None] * oy[None, :]
+
+
+def _box_overlaps(rel: Box, dx: float, nx: int, ny: int, start: int = 0):
+    """The box's covered fraction of each row and of each column of cells (1-D arrays)."""
 
     def overlap(lo: float, hi: float, n: int) -> np.ndarray:
         e = np.arange(start, start + n + 1, dtype=float)
@@ -121,7 +144,27 @@ def _box_fractions(rel: Box, dx: float, nx: int, ny: int, start: int = 0) -> np.
         f[f > 1.0 - 1e-12] = 1.0
         return f
 
-    return overlap(rel.x0, rel.x1, nx)[:, None] * overlap(rel.y0, rel.y1, ny)[None, :]
+    return overlap(rel.x0, rel.x1, nx), overlap(rel.y0, rel.y1, ny)
+
+
+def _release_depth(rel, dx: float, nx: int, ny: int, start: int):
+    """One release's depth [m] on the cells it can cover: ``(box, depth)``, with ``box`` a
+    pair of slices of the grid and every cell outside it at depth 0 (``depth`` None where
+    the release misses the grid).  The values are those of the whole-grid fractions, cell
+    for cell: only cells that are 0 there are left out."""
+    if isinstance(rel, Cylinder):
+        box, f = _disc_box(rel.x, rel.y, rel.radius, dx, nx, ny, start)
+        return box, None if f is None else rel.height * f
+    if isinstance(rel, Box):
+        ox, oy = _box_overlaps(rel, dx, nx, ny, start)
+        ri, rj = np.flatnonzero(ox), np.flatnonzero(oy)
+        if ri.size == 0 or rj.size == 0:
+            return (slice(0, 0), slice(0, 0)), None
+        box = (slice(ri[0], ri[-1] + 1), slice(rj[0], rj[-1] + 1))
+        return box, rel.height * (ox[box[0], None] * oy[None, box[1]])
+    if isinstance(rel, Cone):
+        return (slice(0, nx), slice(0, ny)), _cone_depth(rel, dx, nx, ny, start)
+    raise TypeError(rel)  # pragma: no cover - Scene validates releases
 
 
 def _cone_depth(rel: Cone, dx: float, nx: int, ny: int, start: int = 0, sub: int = 4) -> np.ndarray:
@@ -152,33 +195,50 @@ def initial_state(scene: Scene, pad: int = 0) -> tuple[np.ndarray, np.ndarray, n
         Depth [m] and momenta [m^2 s^-1], each of shape ``(nx + 2 pad, ny + 2 pad)``,
         C-contiguous.
     """
+    h, hu, hv, _ = initial_state_within(scene, pad)
+    return h, hu, hv
+
+
+def initial_state_within(scene: Scene, pad: int = 0):
+    """:func:`initial_state`, and the block of cells outside which it is 0.
+
+    Returns
+    -------
+    h, hu, hv : numpy.ndarray
+        As :func:`initial_state`.
+    within : tuple of int or None
+        ``(i0, i1, j0, j1)``: the three fields are 0 outside rows ``i0:i1`` and columns
+        ``j0:j1`` (the whole grid with a film); None when no release reaches the grid.
+    """
     nx, ny, dx = scene.nx + 2 * pad, scene.ny + 2 * pad, scene.dx
     h = np.zeros((nx, ny))
     hu = np.zeros((nx, ny))
     hv = np.zeros((nx, ny))
+    extent = None  # rows and columns the releases cover: (i0, i1, j0, j1)
     for rel in scene.releases:
-        if isinstance(rel, Cylinder):
-            d = rel.height * disc_cell_fractions(rel.x, rel.y, rel.radius, dx, nx, ny, -pad)
-        elif isinstance(rel, Box):
-            d = rel.height * _box_fractions(rel, dx, nx, ny, -pad)
-        elif isinstance(rel, Cone):
-            d = _cone_depth(rel, dx, nx, ny, -pad)
-        else:  # pragma: no cover - Scene validates releases
-            raise TypeError(rel)
-        h += d
+        box, d = _release_depth(rel, dx, nx, ny, -pad)
+        if d is None:
+            continue
+        h[box] += d
         u = getattr(rel, "u", 0.0)
         v = getattr(rel, "v", 0.0)
         if u:
-            hu += d * u
+            hu[box] += d * u
         if v:
-            hv += d * v
+            hv[box] += d * v
+        b = (box[0].start, box[0].stop, box[1].start, box[1].stop)
+        extent = b if extent is None else (min(extent[0], b[0]), max(extent[1], b[1]),
+                                           min(extent[2], b[2]), max(extent[3], b[3]))
     if scene.film_depth > 0:
         h += scene.film_depth
-    _symmetrise(h, hu, hv, square=(nx == ny and scene.slope == 0.0))
-    return h, hu, hv
+        extent = (0, nx, 0, ny)
+    if extent is not None:
+        _symmetrise(h, hu, hv, square=(nx == ny and scene.slope == 0.0), within=extent)
+    return h, hu, hv, extent
 
 
-def _symmetrise(h: np.ndarray, hu: np.ndarray, hv: np.ndarray, square: bool) -> None:
+def _symmetrise(h: np.ndarray, hu: np.ndarray, hv: np.ndarray, square: bool,
+                within: tuple[int, int, int, int] | None = None) -> None:
     """Make a release that is symmetric to round-off exactly symmetric (in place).
 
     Area fractions of mirrored cells come from different arithmetic and agree only to
@@ -188,31 +248,41 @@ def _symmetrise(h: np.ndarray, hu: np.ndarray, hv: np.ndarray, square: bool) -> 
     cell set to the value of one representative of its orbit (a copy, not an average, so
     the result is exactly invariant).  Momenta must be zero for x <-> y.  A release that
     is symmetric by design changes by round-off only (~1e-15 of its depth).
+
+    ``within`` (i0, i1, j0, j1), if given, is a block of cells outside which the three
+    fields are 0 (the releases' reach): only that block is searched, compared and copied,
+    which on a large grid is most of the cost of the initial state.
     """
     nx, ny = h.shape
-    rows = np.flatnonzero(h.any(axis=1))
-    cols = np.flatnonzero(h.any(axis=0))
+    bi0, bi1, bj0, bj1 = within if within is not None else (0, nx, 0, ny)
+    inner = h[bi0:bi1, bj0:bj1]
+    rows = bi0 + np.flatnonzero(inner.any(axis=1))
+    cols = bj0 + np.flatnonzero(inner.any(axis=0))
     if rows.size == 0 or rows.size == nx and cols.size == ny:  # empty, or a film: compare all
         i0, i1, j0, j1 = 0, nx, 0, ny
     else:
         i0, i1, j0, j1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-    hb, hub, hvb = h[i0:i1], hu[i0:i1], hv[i0:i1]  # rows holding material
+    # the cells holding material (all three fields are 0 outside them)
+    block = (slice(i0, i1), slice(j0, j1))
+    hb, hub, hvb = h[block], hu[block], hv[block]
     tol = 1e-9 * max(float(np.abs(hb).max()), 1e-300)
     mom_tol = 1e-9 * max(float(np.abs(hub).max()), float(np.abs(hvb).max()), 1e-300)
-    mirror = (j0 + j1 == ny  # the material's extent is centred across
+    # the material's extent is centred across, so the block is its own mirror image
+    mirror = (j0 + j1 == ny
               and np.abs(hb - hb[:, ::-1]).max() <= tol
               and np.abs(hub - hub[:, ::-1]).max() <= mom_tol
               and np.abs(hvb + hvb[:, ::-1]).max() <= mom_tol)
     at_rest = not hub.any() and not hvb.any()
     transpose = (square and at_rest and (i0, i1) == (j0, j1)
                  and np.abs(h - h.T).max() <= tol)
-    if mirror:  # the upper half copies the lower half, mirrored
-        half = ny // 2
-        h[:, ny - half:] = h[:, :half][:, ::-1]
-        hu[:, ny - half:] = hu[:, :half][:, ::-1]
-        hv[:, ny - half:] = -hv[:, :half][:, ::-1]
-        if ny % 2:
-            hv[:, half] = 0.0
+    if mirror:  # the block's upper half copies its lower half, mirrored
+        w = j1 - j0
+        half = w // 2
+        hb[:, w - half:] = hb[:, :half][:, ::-1]
+        hub[:, w - half:] = hub[:, :half][:, ::-1]
+        hvb[:, w - half:] = -hvb[:, :half][:, ::-1]
+        if w % 2:  # the centre column (ny is odd too)
+            hvb[:, half] = 0.0
     if transpose and not mirror:  # the upper triangle copies the lower one
         upper = np.triu_indices(nx, 1)
         h[upper] = h.T[upper]

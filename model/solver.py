@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from . import __version__
-from .initial import initial_state, release_extent
+from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
 from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene
 
@@ -275,12 +275,17 @@ def compile_variants(scenes, processes: int | None = None,
         return dict(zip(names, pool.map(compile_kernels, reps.values())))
 
 
-def _window(h: np.ndarray, scene: Scene) -> np.ndarray:
+def _window(h: np.ndarray, scene: Scene, within=None) -> np.ndarray:
+    """The first window (i0, i1, j0, j1): the wet cells' bounding box and ``order`` cells
+    around it, or the whole grid without an active window.  ``within`` (i0, i1, j0, j1),
+    if given, is a block outside which ``h`` is 0: only that block is searched."""
     nx, ny = h.shape
     if not scene.active_window:
         return np.array([0, nx, 0, ny], dtype=np.int64)
-    wet_i = np.flatnonzero(h.any(axis=1))
-    wet_j = np.flatnonzero(h.any(axis=0))
+    i0, i1, j0, j1 = within if within is not None else (0, nx, 0, ny)
+    inner = h[i0:i1, j0:j1]
+    wet_i = i0 + np.flatnonzero(inner.any(axis=1))
+    wet_j = j0 + np.flatnonzero(inner.any(axis=0))
     if wet_i.size == 0:
         return np.array([0, 1, 0, 1], dtype=np.int64)
     m = scene.order  # material moves at most one cell per stage
@@ -300,18 +305,20 @@ def _initial_pad(scene: Scene) -> int:
     return max(0, m - i_lo, i_hi + m - (scene.nx - 1), m - j_lo, j_hi + m - (scene.ny - 1))
 
 
-def _grow_sides(h: np.ndarray) -> tuple[int, int, int, int]:
+def _grow_sides(h: np.ndarray, win: np.ndarray) -> tuple[int, int, int, int]:
     """Cells to add on the (low x, high x, low y, high y) sides of an open plane's grid.
 
     A side within :data:`GROW_MARGIN` cells of material grows by half the grid's length
     along that axis (at least four margins), so that n cells of travel cost O(log n) copies;
-    the amount depends only on the axis, so a symmetric flow keeps its symmetry.
+    the amount depends only on the axis, so a symmetric flow keeps its symmetry.  The
+    material lies in the window ``win`` (i0, i1, j0, j1), the only cells searched.
     """
     nx, ny = h.shape
-    rows = np.flatnonzero(h.any(axis=1))
+    inner = h[win[0]:win[1], win[2]:win[3]]
+    rows = win[0] + np.flatnonzero(inner.any(axis=1))
     if rows.size == 0:
         return 0, 0, 0, 0
-    cols = np.flatnonzero(h.any(axis=0))
+    cols = win[2] + np.flatnonzero(inner.any(axis=0))
     m = GROW_MARGIN
     gx = max(4 * m, nx // 2)
     gy = max(4 * m, ny // 2)
@@ -357,9 +364,9 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
     margin = GROW_MARGIN if open_plane else 0
     if initial is None:
         pad = _initial_pad(scene) if open_plane else 0
-        h, hu, hv = initial_state(scene, pad)
+        h, hu, hv, within = initial_state_within(scene, pad)
     else:
-        pad = 0
+        pad, within = 0, None
         h, hu, hv = (np.ascontiguousarray(a, dtype=np.float64).copy() for a in initial)
         if h.shape != (scene.nx, scene.ny) or hu.shape != h.shape or hv.shape != h.shape:
             raise ValueError(f"initial state must have shape {(scene.nx, scene.ny)}")
@@ -368,17 +375,21 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
     if h.size > max_cells:
         raise ValueError(f"the releases need a grid of {h.shape[0]} x {h.shape[1]} cells, "
                          f"over max_cells = {scene.max_cells}")
-    # momentum of cells below the dry threshold is zero by definition
-    dry = h < scene.h_dry
-    hu[dry] = 0.0
-    hv[dry] = 0.0
+    win = _window(h, scene, within)
+    # momentum of cells below the dry threshold is zero by definition (the releases put
+    # none outside the window, where the depth is 0; a given state may have some anywhere)
+    block = (slice(win[0], win[1]), slice(win[2], win[3])) if initial is None else (slice(None), slice(None))
+    dry = h[block] < scene.h_dry
+    hu[block][dry] = 0.0
+    hv[block][dry] = 0.0
     cell_area = scene.dx * scene.dx
     volume_initial = float(h.sum()) * cell_area
     off = [pad, pad]
-    hn, hun, hvn = h.copy(), hu.copy(), hv.copy()
-    win = _window(h, scene)
+    # the step writes every cell of the window and reads none outside it that is not 0:
+    # the second state starts as zeros
+    hn, hun, hvn = np.zeros(h.shape), np.zeros(h.shape), np.zeros(h.shape)
     full_window = not scene.active_window
-    amax = max_speed(h, hu, hv, p)
+    amax = max_speed(h, hu, hv, p, win)
     compile_time = time.perf_counter() - t_compile
 
     want_front = scene.outputs.front
@@ -405,7 +416,7 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
     try:
         while status is None:
             if code == ks.RUN_GROW:
-                sides = _grow_sides(h)
+                sides = _grow_sides(h, win)
                 shape = (h.shape[0] + sides[0] + sides[1], h.shape[1] + sides[2] + sides[3])
                 if shape[0] * shape[1] > max_cells:
                     status = DOMAIN_LIMIT
@@ -424,7 +435,7 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
                     valid = front[:nfront, 1] >= 0
                     front[:nfront, 1][valid] += at[0]
                     growths += 1
-                    hn, hun, hvn = h.copy(), hu.copy(), hv.copy()
+                    hn, hun, hvn = np.zeros(shape), np.zeros(shape), np.zeros(shape)
             while snap_times and snap_times[0] <= t:
                 snapshots.append((t, h.copy(), tuple(off)))
                 snap_times.pop(0)

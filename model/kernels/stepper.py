@@ -356,12 +356,12 @@ def _source_key() -> str:
 
 
 @template(STEPPER_TEMPLATES)
-def max_speed(h, hu, hv, p):
-    """Largest signal speed over the grid [m/s]."""
-    nx, ny = h.shape
+def max_speed(h, hu, hv, p, win):
+    """Largest signal speed over the window ``win`` (i0, i1, j0, j1) [m/s] (the grid is dry
+    outside it)."""
     a = 0.0
-    for i in range(nx):
-        for j in range(ny):
+    for i in range(win[0], win[1]):
+        for j in range(win[2], win[3]):
             s = cell_speed(h[i, j], hu[i, j], hv[i, j], p)
             if s > a:
                 a = s

@@ -27,6 +27,38 @@ def test_release_volume_is_exact():
     assert abs(h.sum() * sc.dx**2 / exact - 1) < 1e-12  # round-off of ~1e3 cell fractions
 
 
+@pytest.mark.parametrize("pad", [0, 7])
+def test_initial_state_built_on_the_releases_cells_equals_the_whole_grid_construction(pad):
+    """The initial state is built on the cells each release can reach; the whole-grid
+    fractions (every cell computed) and the whole-grid symmetry pass give the same values."""
+    from slumplab.model.initial import _box_fractions, _symmetrise, disc_cell_fractions
+
+    rel = (Cylinder(0.4, 0.3, 0.05, 0.04, u=0.1), Cylinder(0.02, 0.3, 0.05, 0.03),
+           Box(0.2, 0.25, 0.1, 0.5, 0.01, v=-0.2))
+    sc = Scene(**COARSE, slope=math.radians(5), friction=Coulomb(0.5), releases=rel)
+    h, hu, hv = initial_state(sc, pad)
+    nx, ny = sc.nx + 2 * pad, sc.ny + 2 * pad
+    ref = [np.zeros((nx, ny)) for _ in range(3)]
+    for r in rel:
+        if isinstance(r, Cylinder):
+            d = r.height * disc_cell_fractions(r.x, r.y, r.radius, sc.dx, nx, ny, -pad)
+        else:
+            d = r.height * _box_fractions(r, sc.dx, nx, ny, -pad)
+        ref[0] += d
+        ref[1] += d * r.u
+        ref[2] += d * r.v
+    _symmetrise(*ref, square=False)
+    for got, want in zip((h, hu, hv), ref):
+        assert got.shape == (nx, ny)
+        assert np.array_equal(got, want)
+    # the symmetric paper release: mirrored exactly, the same way on its block as on the grid
+    sc = paper_scene(0.0455, 0.0, Coulomb(0.5), **COARSE, release_x=0.3)
+    h, hu, hv = initial_state(sc)
+    full = h.copy()
+    _symmetrise(full, np.zeros_like(h), np.zeros_like(h), square=False)
+    assert np.array_equal(h, full) and np.array_equal(h, h[:, ::-1])
+
+
 def test_paper_case_arrests_and_conserves_mass():
     res = simulate(_paper(10, Coulomb(math.radians(30))))
     assert res.status == "arrested"
