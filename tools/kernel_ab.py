@@ -127,6 +127,8 @@ def main(argv=None) -> int:
            "min_s": {v: {n: min(t) for n, t in d.items()} for v, d in times.items()},
            "median_ratio_to_old": {v: {n: med[v][n] / med["old"][n] for n in scenes}
                                    for v in ("new", "old-again")}}
+    out["min_ratio_to_old"] = {v: {n: out["min_s"][v][n] / out["min_s"]["old"][n]
+                                   for n in scenes} for v in ("new", "old-again")}
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -137,6 +139,10 @@ def main(argv=None) -> int:
     for v in ("new", "old-again"):
         print(f"  {v + '/old':14s} " + "  ".join(
             f"{n} {out['median_ratio_to_old'][v][n]:.3f}" for n in scenes))
+    print("  fastest of the runs (a machine's noise only ever adds time):")
+    for v in ("new", "old-again"):
+        print(f"  {v + '/old':14s} " + "  ".join(
+            f"{n} {out['min_ratio_to_old'][v][n]:.3f}" for n in scenes))
     print("  same final state (h, hu, hv bit for bit, signs of zero included): " + "  ".join(
         f"{n} {'yes' if same[n] else 'NO'}" for n in scenes))
     return 0
