@@ -87,15 +87,19 @@ def run(args) -> int:
         numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
         row = {"cases": {}}
         for name, sc in cases.items():
-            times, res = [], None
+            times, loops, res = [], [], None
             for _ in range(max(args.repeat, 1)):
                 t0 = time.perf_counter()
                 res = simulate(sc)
                 times.append(time.perf_counter() - t0)
+                loops.append(res.wall_time)
             row["cases"][name] = {
                 "compile_s": compile_s[name],
                 "time_to_arrest_s": statistics.median(times),
-                "solver_loop_s": res.wall_time,
+                # the run loop alone, and the rest of simulate (initial state, buffers,
+                # result), each the median over the repetitions
+                "solver_loop_s": statistics.median(loops),
+                "outside_loop_s": statistics.median(t - w for t, w in zip(times, loops)),
                 "steps": res.steps,
                 "status": res.status,
                 "arrest_time_s": res.arrest_time,
@@ -120,6 +124,7 @@ def run(args) -> int:
               f"({row['wet_steps']} steps, 800 x 480 cells)")
         for name, c in row["cases"].items():
             print(f"  {name:11s} {c['status']:9s} time to arrest {c['time_to_arrest_s'] * 1e3:7.1f} ms"
+                  f" ({c['outside_loop_s'] * 1e3:.1f} ms outside the solver loop)"
                   f"  (compile/load {c['compile_s']:.2f} s, {c['steps']} steps, "
                   f"{c['cells_per_step']:.0f} cells/step, {c['mcups']:.1f} Mcups, "
                   f"t_arrest {c['arrest_time_s']:.3f} s)")
