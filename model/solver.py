@@ -378,7 +378,10 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
     win = _window(h, scene, within)
     # momentum of cells below the dry threshold is zero by definition (the releases put
     # none outside the window, where the depth is 0; a given state may have some anywhere)
-    block = (slice(win[0], win[1]), slice(win[2], win[3])) if initial is None else (slice(None), slice(None))
+    if initial is None:
+        block = (slice(win[0], win[1]), slice(win[2], win[3]))
+    else:
+        block = (slice(None), slice(None))
     dry = h[block] < scene.h_dry
     hu[block][dry] = 0.0
     hv[block][dry] = 0.0

@@ -117,6 +117,7 @@ def cell_speed(h, mx, my, p):
     # rounding is monotone: max(|mx|, |my|) / h + c is max(|u| + c, |v| + c) exactly
     return max(abs(mx), abs(my)) * inv + math.sqrt(c2)
 
+
 @template(STEPPER_TEMPLATES)
 def speed_below(h, mx, my, a, p):
     """Whether a wet cell's signal speed (:func:`cell_speed`) is certainly below ``a``,

@@ -1,4 +1,4 @@
-"""``slumplab bench --json``: the keys its readers rely on (timings are measured, never asserted)."""
+"""``slumplab bench --json``: the keys its readers rely on (timings measured, never asserted)."""
 
 from __future__ import annotations
 
