@@ -80,18 +80,13 @@ ORDER = 1
 
 @template(STEPPER_TEMPLATES)
 def primitives(h, hu, hv, i, jlo, jhi, gp, out):
-    """Velocities and sound speed of row i, cells jlo..jhi-1, into out[0..2] (0 where dry).
-
-    ``i`` and ``jlo`` are >= 0; the indices are unsigned, as in :func:`step_rows`.
-    """
-    ui = np.uint64(i)
-    for jj in range(jlo, jhi):
-        j = np.uint64(jj)
-        d = h[ui, j]
+    """Velocities and sound speed of row i, cells jlo..jhi-1, into out[0..2] (0 where dry)."""
+    for j in range(jlo, jhi):
+        d = h[i, j]
         if d > 0.0:
             inv = 1.0 / d
-            out[0, j] = hu[ui, j] * inv
-            out[1, j] = hv[ui, j] * inv
+            out[0, j] = hu[i, j] * inv
+            out[1, j] = hv[i, j] * inv
             out[2, j] = math.sqrt(gp * d)
         else:
             out[0, j] = 0.0
@@ -116,23 +111,6 @@ def cell_speed(h, mx, my, p):
         return max(ax, ay)
     # rounding is monotone: max(|mx|, |my|) / h + c is max(|u| + c, |v| + c) exactly
     return max(abs(mx), abs(my)) * inv + math.sqrt(c2)
-
-
-@template(STEPPER_TEMPLATES)
-def speed_below(h, mx, my, a, p):
-    """Whether a wet cell's signal speed (:func:`cell_speed`) is certainly below ``a``,
-    decided without its division and square root.
-
-    The speed is ``max(|mx|, |my|) / h + sqrt(g' h)``; where each term is at most 0.49 a,
-    their computed sum is below ``a`` whatever the rounding (2 % of slack against a few
-    ulps), so such a cell cannot raise a running maximum ``a`` and need not be evaluated.
-    The maximum is the same number either way.  With shape factors the answer is False.
-    """
-    if GAM and (p[P_G1] != 1.0 or p[P_G3] != 1.0):
-        return False
-    b = 0.49 * a
-    return max(abs(mx), abs(my)) <= b * h and p[P_GP] * h <= b * b
-
 
 @template(STEPPER_TEMPLATES)
 def relax(hnew, mx, my, dt, p):
@@ -175,8 +153,7 @@ def track(i, j, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving, chang
         imax = max(imax, i)
         jmin = min(jmin, j)
         jmax = max(jmax, j)
-        if not speed_below(hnew, mx, my, amax, p):
-            amax = max(amax, cell_speed(hnew, mx, my, p))
+        amax = max(amax, cell_speed(hnew, mx, my, p))
     if mx != 0.0 or my != 0.0:
         moving = 1.0
     if hnew != h0:
@@ -226,7 +203,10 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_ma
     functions inlined by numba, on two cores: a variant's cold compile 19-30 s against
     35-50 s, the kernel within 5 %.  Compiling ``step_rows`` on its own too cut the compile
     to 15-21 s but made the kernel 15-30 % slower; having LLVM inline it, 17.5 s and
-    10-20 % slower.
+    10-20 % slower.  Unsigned array indices (``np.uint64``, so that numba compiles no
+    wrap-around of negative indices) gave medians of 0.87-0.95 of the time, within the
+    noise of the machine measured, for 4 s more on a variant's cold compile (27-30 s against
+    32-33 s): not taken, as the cold start matters more.
     """
     nrows = i1 - i0
     bsize = (nrows + nb_max - 1) // nb_max
@@ -245,11 +225,6 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
 
     ``bufs`` (2, 4, ny) and ``prim`` (4, 3, ny) are the block's scratch, ``red`` its row of
     reductions.
-
-    Every array index is cast to ``np.uint64`` (the same bits: each one is >= 0 by
-    construction): numba then skips the wrap-around of negative indices, one shift, mask
-    and add per index and array, which the compiler could not prove dead.  The integers the
-    reductions keep (the wet bounding box) stay signed.
     """
     nx, ny = h.shape
     r = dt / p[P_DX]
@@ -294,12 +269,11 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
         pn = prim[(i + 1) % 4]
         pp = prim[(i + 2) % 4]
         # transmissive edges: ghost rows copy rows 0 and nx - 1
-        im = np.uint64(min(max(i - 1, 0), nx - 1))
-        ic = np.uint64(max(i, 0))
-        inx = np.uint64(min(i + 1, nx - 1))
-        ip = np.uint64(min(i + 2, nx - 1))
-        for jj in range(j0, j1):
-            j = np.uint64(jj)
+        im = min(max(i - 1, 0), nx - 1)
+        ic = max(i, 0)
+        inx = min(i + 1, nx - 1)
+        ip = min(i + 2, nx - 1)
+        for j in range(j0, j1):
             fh, fnl, fnr, ft, s = face_of(
                 h[im, j], pm[0, j], pm[1, j], h[ic, j], pc[0, j], pc[1, j], pc[2, j],
                 h[inx, j], pn[0, j], pn[1, j], pn[2, j], h[ip, j], pp[0, j], pp[1, j],
@@ -322,31 +296,30 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
         gh_b = 0.0
         gnr_b = 0.0
         gt_b = 0.0
-        ui = np.uint64(i)
-        for jy in range(j0 - 1, j1):
-            # y-face between columns jy and jy + 1 (transmissive ghosts at 0 and ny)
-            jm = np.uint64(max(jy - 1, 0))
-            jl = np.uint64(max(jy, 0))
-            jr = np.uint64(min(jy + 1, ny - 1))
-            jp = np.uint64(min(jy + 2, ny - 1))
+        for j in range(j0 - 1, j1):
+            # y-face between columns j and j + 1 (transmissive ghosts at 0 and ny)
+            jm = max(j - 1, 0)
+            jl = max(j, 0)
+            jr = min(j + 1, ny - 1)
+            jp = min(j + 2, ny - 1)
             gh_t, gnl_t, gnr_t, gt_t, s = face_of(
-                h[ui, jm], pc[1, jm], pc[0, jm], h[ui, jl], pc[1, jl], pc[0, jl], pc[2, jl],
-                h[ui, jr], pc[1, jr], pc[0, jr], pc[2, jr], h[ui, jp], pc[1, jp], pc[0, jp],
+                h[i, jm], pc[1, jm], pc[0, jm], h[i, jl], pc[1, jl], pc[0, jl], pc[2, jl],
+                h[i, jr], pc[1, jr], pc[0, jr], pc[2, jr], h[i, jp], pc[1, jp], pc[0, jp],
                 gp, g3, g2, 0.0, mus, inv_dx, hdry, hthin)
             if s > smax:
                 smax = s
-            if jy + 1 == 0:
+            if j + 1 == 0:
                 out -= gh_t * face_len_dt
-            if jy + 1 == ny:
+            if j + 1 == ny:
                 out += gh_t * face_len_dt
-            if jy >= j0:
-                dh = (up[0, jl] - lo[0, jl]) + (gh_t - gh_b)
-                dmx = (up[1, jl] - lo[2, jl]) + (gt_t - gt_b)
-                dmy = (up[3, jl] - lo[3, jl]) + (gnl_t - gnr_b)
-                hnew = h[ui, jl] - r * dh
-                mx = hu[ui, jl] - r * dmx
-                my = hv[ui, jl] - r * dmy
-                h0 = hb[ui, jl]
+            if j >= j0:
+                dh = (up[0, j] - lo[0, j]) + (gh_t - gh_b)
+                dmx = (up[1, j] - lo[2, j]) + (gt_t - gt_b)
+                dmy = (up[3, j] - lo[3, j]) + (gnl_t - gnr_b)
+                hnew = h[i, j] - r * dh
+                mx = hu[i, j] - r * dmx
+                my = hv[i, j] - r * dmy
+                h0 = hb[i, j]
                 if ORDER == 1:
                     mx, my = relax(hnew, mx, my, dt, p)
                 elif wb > 0.0:
@@ -355,17 +328,17 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
                     # the full dt (friction applied per stage would let the average of a
                     # stopped and a moving stage creep on)
                     hnew = wb * h0 + (1.0 - wb) * hnew
-                    mx = wb * hub[ui, jl] + (1.0 - wb) * mx
-                    my = wb * hvb[ui, jl] + (1.0 - wb) * my
+                    mx = wb * hub[i, j] + (1.0 - wb) * mx
+                    my = wb * hvb[i, j] + (1.0 - wb) * my
                     mx, my = relax(hnew, mx, my, dt, p)
                 elif hnew < hdry:
                     mx = 0.0
                     my = 0.0
-                hn[ui, jl] = hnew
-                hun[ui, jl] = mx
-                hvn[ui, jl] = my
+                hn[i, j] = hnew
+                hun[i, j] = mx
+                hvn[i, j] = my
                 imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j = track(
-                    i, jy, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving,
+                    i, j, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving,
                     changed, bad_i, bad_j)
             gh_b = gh_t
             gnr_b = gnr_t
