@@ -11,8 +11,8 @@ few per cent visible at all: the old kernels are also timed twice (``old`` and
 ``old-again``), and the spread between those two is the noise to read the ratios against.
 It also says, per scene, whether the two trees' final states (h, hu, hv) are the same bits.
 
-REV's kernels must take the run loop's arguments as this tree's solver passes them (true
-for the revisions of the 0.2 series).  REV's variant of a scene is chosen by its rule of
+REV's kernels must take the run loop's arguments as this tree's solver passes them, and
+``max_speed`` its window (true from 4d4dad4 on).  REV's variant of a scene is chosen by its rule of
 0.2.0: friction law (``FRICTIONLESS`` where REV has it), any shape factor other than 1,
 scheme and order.
 """
