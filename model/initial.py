@@ -124,18 +124,13 @@ def _disc_box(xc: float, yc: float, radius: float, dx: float, nx: int, ny: int,
     return (slice(i0 - start, i1 - start), slice(j0 - start, j1 - start)), f
 
 
-def _box_fractions(rel: Box, dx: float, nx: int, ny: int, start: int = 0) -> np.ndarray:
-    """Covered fraction of each cell by an axis-aligned box, computed in cell units.
+def _box_overlaps(rel: Box, dx: float, nx: int, ny: int, start: int = 0):
+    """The box's covered fraction of each row and of each column of cells (1-D arrays);
+    a cell's fraction is the product of its row's and its column's.
 
     Edges are integers in cell units, so a box aligned with the grid covers its cells by
     exactly 1 (fractions within 1e-12 of 0 or 1 are snapped: they are round-off of x/dx).
     """
-    ox, oy = _box_overlaps(rel, dx, nx, ny, start)
-    return ox[:, None] * oy[None, :]
-
-
-def _box_overlaps(rel: Box, dx: float, nx: int, ny: int, start: int = 0):
-    """The box's covered fraction of each row and of each column of cells (1-D arrays)."""
 
     def overlap(lo: float, hi: float, n: int) -> np.ndarray:
         e = np.arange(start, start + n + 1, dtype=float)

@@ -31,7 +31,7 @@ def test_release_volume_is_exact():
 def test_initial_state_built_on_the_releases_cells_equals_the_whole_grid_construction(pad):
     """The initial state is built on the cells each release can reach; the whole-grid
     fractions (every cell computed) and the whole-grid symmetry pass give the same values."""
-    from slumplab.model.initial import _box_fractions, _symmetrise, disc_cell_fractions
+    from slumplab.model.initial import _box_overlaps, _symmetrise, disc_cell_fractions
 
     rel = (Cylinder(0.4, 0.3, 0.05, 0.04, u=0.1), Cylinder(0.02, 0.3, 0.05, 0.03),
            Box(0.2, 0.25, 0.1, 0.5, 0.01, v=-0.2))
@@ -43,7 +43,8 @@ def test_initial_state_built_on_the_releases_cells_equals_the_whole_grid_constru
         if isinstance(r, Cylinder):
             d = r.height * disc_cell_fractions(r.x, r.y, r.radius, sc.dx, nx, ny, -pad)
         else:
-            d = r.height * _box_fractions(r, sc.dx, nx, ny, -pad)
+            ox, oy = _box_overlaps(r, sc.dx, nx, ny, -pad)
+            d = r.height * (ox[:, None] * oy[None, :])
         ref[0] += d
         ref[1] += d * r.u
         ref[2] += d * r.v
