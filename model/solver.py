@@ -326,12 +326,6 @@ def _grow_sides(h: np.ndarray, win: np.ndarray) -> tuple[int, int, int, int]:
             gy * int(cols[-1] >= ny - m))
 
 
-def _primitives_storage(scene: Scene, shape: tuple) -> np.ndarray:
-    """Zeroed storage of the run loop's cell primitives (u, v, c) [m/s]: for the current
-    and the new state, and at order 2 for Heun's stage state ((order + 1, 3) + shape)."""
-    return np.zeros((scene.order + 1, 3) + tuple(shape))
-
-
 def _embed(a: np.ndarray, shape: tuple, at: tuple) -> np.ndarray:
     """``a`` copied into zeros of ``shape`` with its cell (0, 0) at ``at``."""
     out = np.zeros(shape)
@@ -397,7 +391,6 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
     # the step writes every cell of the window and reads none outside it that is not 0:
     # the second state starts as zeros
     hn, hun, hvn = np.zeros(h.shape), np.zeros(h.shape), np.zeros(h.shape)
-    prims = _primitives_storage(scene, h.shape)
     full_window = not scene.active_window
     amax = max_speed(h, hu, hv, p, win)
     compile_time = time.perf_counter() - t_compile
@@ -446,7 +439,6 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
                     front[:nfront, 1][valid] += at[0]
                     growths += 1
                     hn, hun, hvn = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-                    prims = _primitives_storage(scene, shape)
             while snap_times and snap_times[0] <= t:
                 snapshots.append((t, h.copy(), tuple(off)))
                 snap_times.pop(0)
@@ -454,7 +446,7 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
             front_j = min(int(scene.origin[1] / scene.dx) + off[1], h.shape[1] - 1)
             (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cu, out, nfront, bad_i, bad_j,
              dt_last, redone) = run(
-                h, hu, hv, hn, hun, hvn, prims, win, full_window, t, t_end, amax, steps,
+                h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps,
                 scene.max_steps, p, scene.stop_on_arrest, scene.stop_on_outflow, front_j,
                 scene.front_threshold, front, nfront, numba.get_num_threads(), serial_below,
                 margin,

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import inspect
 import json
 import random
 import statistics
@@ -65,24 +64,6 @@ def old_kernels(rev: str):
     return importlib.import_module("kernel_ab_old.kernels.stepper")
 
 
-def adapt(run, names: list):
-    """REV's run loop called with this tree's arguments (``names``, in order), leaving out
-    those REV's loop does not take (such as ``prims``, the primitives' storage, which
-    revisions before it lack)."""
-    old_names = list(inspect.signature(run.py_func).parameters)
-    if old_names == names:
-        return run
-    missing = [n for n in old_names if n not in names]
-    if missing:
-        raise SystemExit(f"REV's run loop takes arguments this tree's does not: {missing}")
-    keep = [names.index(n) for n in old_names]
-
-    def adapted(*args):
-        return run(*(args[k] for k in keep))
-
-    return adapted
-
-
 def cases() -> dict:
     """The scenes timed: the bench's two paper cases, its wet grid (60 steps) and a Coulomb
     case with shape factors (Gamma = 1.25, 1, 1.25)."""
@@ -106,18 +87,14 @@ def main(argv=None) -> int:
     if args.cases:
         scenes = {k: v for k, v in scenes.items() if k in args.cases.split(",")}
 
-    new_names = list(inspect.signature(
-        ks.kernel_namespace(ks.COULOMB, True, True).run.py_func).parameters)
-
     def old_get(sc):
         fr = sc.friction
         if isinstance(fr, Frictionless) and hasattr(old, "FRICTIONLESS"):
             kind = old.FRICTIONLESS
         else:
             kind = old.COULOMB if isinstance(fr, (Coulomb, Frictionless)) else old.MU_I
-        run, max_speed = old.get_kernels(kind, any(g != 1.0 for g in sc.gamma),
-                                         sc.scheme == "hllc", sc.order)
-        return adapt(run, new_names), max_speed
+        return old.get_kernels(kind, any(g != 1.0 for g in sc.gamma), sc.scheme == "hllc",
+                               sc.order)
 
     new_get = ks.get_kernels
     versions = {"old": old_get, "new": lambda sc: new_get(*solver.kernel_flags(sc)),

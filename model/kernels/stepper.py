@@ -79,48 +79,38 @@ ORDER = 1
 
 
 @template(STEPPER_TEMPLATES)
-def primitives(h, hu, hv, i0, i1, j0, j1, gp, pr):
-    """Velocities and sound speed of the cells [i0, i1) x [j0, j1) into ``pr`` (3, nx, ny):
-    u, v [m/s] and c = sqrt(g' h) [m/s], 0 where dry.  The step writes them for the cells it
-    updates (:func:`cell_primitives`, the same arithmetic)."""
-    for i in range(i0, i1):
-        for j in range(j0, j1):
-            pr[0, i, j], pr[1, i, j], pr[2, i, j] = cell_primitives(h[i, j], hu[i, j],
-                                                                    hv[i, j], gp)
-
-
-@template(STEPPER_TEMPLATES)
-def cell_primitives(d, mx, my, gp):
-    """(u, v, c) of one cell [m/s] from its depth and momenta; (0, 0, 0) where dry (or not a
-    number)."""
-    if d > 0.0:
-        inv = 1.0 / d
-        return mx * inv, my * inv, math.sqrt(gp * d)
-    return 0.0, 0.0, 0.0
+def primitives(h, hu, hv, i, jlo, jhi, gp, out):
+    """Velocities and sound speed of row i, cells jlo..jhi-1, into out[0..2] (0 where dry)."""
+    for j in range(jlo, jhi):
+        d = h[i, j]
+        if d > 0.0:
+            inv = 1.0 / d
+            out[0, j] = hu[i, j] * inv
+            out[1, j] = hv[i, j] * inv
+            out[2, j] = math.sqrt(gp * d)
+        else:
+            out[0, j] = 0.0
+            out[1, j] = 0.0
+            out[2, j] = 0.0
 
 
 @template(STEPPER_TEMPLATES)
 def cell_speed(h, mx, my, p):
     """Largest signal speed of one cell in x and in y [m/s] (0 if dry)."""
-    u, v, c = cell_primitives(h, mx, my, p[P_GP])
-    return speed_of(h, u, v, c, p)
-
-
-@template(STEPPER_TEMPLATES)
-def speed_of(h, u, v, c, p):
-    """:func:`cell_speed` of a cell of depth ``h`` [m] from its primitives (u, v, c) [m/s]
-    (all 0 if dry)."""
     if h <= 0.0:
         return 0.0
+    c2 = p[P_GP] * h
+    inv = 1.0 / h
     if GAM and (p[P_G1] != 1.0 or p[P_G3] != 1.0):  # shape factors in play
-        c2 = p[P_GP] * h
+        u = abs(mx) * inv
+        v = abs(my) * inv
         g1 = p[P_G1]
         g3 = p[P_G3]
-        ax = g1 * abs(u) + math.sqrt(g1 * (g1 - 1.0) * u * u + c2)
-        ay = g3 * abs(v) + math.sqrt(g3 * (g3 - 1.0) * v * v + c2)
+        ax = g1 * u + math.sqrt(g1 * (g1 - 1.0) * u * u + c2)
+        ay = g3 * v + math.sqrt(g3 * (g3 - 1.0) * v * v + c2)
         return max(ax, ay)
-    # |mx| / h rounds to |u| and rounding is monotone: this is max(|mx|, |my|) / h + c
-    return max(abs(u), abs(v)) + c
+    # rounding is monotone: max(|mx|, |my|) / h + c is max(|u| + c, |v| + c) exactly
+    return max(abs(mx), abs(my)) * inv + math.sqrt(c2)
 
 @template(STEPPER_TEMPLATES)
 def relax(hnew, mx, my, dt, p):
@@ -150,11 +140,10 @@ def relax(hnew, mx, my, dt, p):
 
 
 @template(STEPPER_TEMPLATES)
-def track(i, j, hnew, mx, my, u, v, c, h0, p, imin, imax, jmin, jmax, amax, moving, changed,
-          bad_i, bad_j):
-    """Fold one updated cell, with its primitives (u, v, c), into a block's reductions: wet
-    bounding box, largest signal speed, moving / depth-changed flags and the first
-    non-finite or negative cell."""
+def track(i, j, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving, changed, bad_i,
+          bad_j):
+    """Fold one updated cell into a block's reductions: wet bounding box, largest signal
+    speed, moving / depth-changed flags and the first non-finite or negative cell."""
     if not (hnew >= 0.0 and math.isfinite(hnew) and math.isfinite(mx) and math.isfinite(my)):
         if bad_i < 0.0:
             bad_i = float(i)
@@ -164,7 +153,7 @@ def track(i, j, hnew, mx, my, u, v, c, h0, p, imin, imax, jmin, jmax, amax, movi
         imax = max(imax, i)
         jmin = min(jmin, j)
         jmax = max(jmax, j)
-        amax = max(amax, speed_of(hnew, u, v, c, p))
+        amax = max(amax, cell_speed(hnew, mx, my, p))
     if mx != 0.0 or my != 0.0:
         moving = 1.0
     if hnew != h0:
@@ -187,16 +176,9 @@ def store_reductions(red, imin, imax, jmin, jmax, amax, moving, changed, bad_i, 
 
 
 @template(STEPPER_TEMPLATES)
-def step(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_max,
-         bufs, red):
-    """Advance the window [i0, i1) x [j0, j1) by dt, writing the new state to hn, hun, hvn
-    and its primitives to ``prn``.
-
-    ``pr`` (3, nx, ny) holds the primitives (u, v, c) of the state (h, hu, hv) (see
-    :func:`primitives`) on the window and ``ORDER`` cells around it; the step writes those
-    of the new state on the window into ``prn``.  So each cell's velocities and sound speed
-    are computed once per stage, where the cell is updated, and serve both the next
-    stage's faces and its speed estimate.
+def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_max, bufs, prim,
+         red):
+    """Advance the window [i0, i1) x [j0, j1) by dt, writing the new state to hn, hun, hvn.
 
     With ``wb = 0`` the new state is ``q* = q - dt L(q)`` (then source and friction); with
     ``wb = 1/2`` (``ORDER`` 2 only) it is ``(q_b + q*) / 2``, the second stage of Heun's
@@ -207,8 +189,9 @@ def step(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, i0, i1, j0, j1, dt,
     (MUSCL).
 
     The rows are split into at most ``nb_max`` blocks, stepped in parallel by
-    :func:`step_rows`; ``bufs`` (>= nb_max, 2, 4, ny) is per-block scratch for two rows of
-    x-face fluxes; ``red`` receives one row of reductions per block (wet bounding box, largest speed,
+    :func:`step_rows`; ``bufs`` (>= nb_max, 2, 4, ny) and ``prim`` (>= nb_max, 4, 3, ny) are
+    per-block scratch for two rows of x-face fluxes and four rows of primitives (u, v, c);
+    ``red`` receives one row of reductions per block (wet bounding box, largest speed,
     moving/changed flags, first bad cell, boundary outflow volume [m^3]).  Returns the
     number of blocks used.
 
@@ -223,24 +206,29 @@ def step(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, i0, i1, j0, j1, dt,
     10-20 % slower.  Unsigned array indices (``np.uint64``, so that numba compiles no
     wrap-around of negative indices) gave medians of 0.87-0.95 of the time, within the
     noise of the machine measured, for 4 s more on a variant's cold compile (27-30 s against
-    32-33 s): not taken, as the cold start matters more.
+    32-33 s): not taken, as the cold start matters more.  Storing each updated cell's
+    primitives (u, v, c) for the next stage, instead of computing them per row into the
+    ring of four rows (one division and one square root less per cell, three more arrays
+    written and read), was slower on the bench's scenes: by medians 1.09-1.30 of the time,
+    by fastest runs 1.10-1.16 (one thread; revision fe70587): not taken.
     """
     nrows = i1 - i0
     bsize = (nrows + nb_max - 1) // nb_max
     nb = (nrows + bsize - 1) // bsize
     for b in prange(nb):
         ib0 = i0 + b * bsize
-        step_rows(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, ib0,
-                  min(ib0 + bsize, i1), j0, j1, dt, p, bufs[b], red[b])
+        step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, min(ib0 + bsize, i1), j0, j1,
+                  dt, p, bufs[b], prim[b], red[b])
     return nb
 
 
 @template(STEPPER_TEMPLATES)
-def step_rows(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p, bufs,
+def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p, bufs, prim,
               red):
     """:func:`step` for the rows [ib0, ib1) of the window (one block), serially (inlined).
 
-    ``bufs`` (2, 4, ny) is the block's scratch, ``red`` its row of reductions.
+    ``bufs`` (2, 4, ny) and ``prim`` (4, 3, ny) are the block's scratch, ``red`` its row of
+    reductions.
     """
     nx, ny = h.shape
     r = dt / p[P_DX]
@@ -266,15 +254,24 @@ def step_rows(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, ib0, ib1, j0, 
     g1 = p[P_G1]
     g2 = p[P_G2]
     g3 = p[P_G3]
-    pu = pr[0]
-    pv = pr[1]
-    pc = pr[2]
-    # Rows ib0-1 .. ib1-1: each computes the x-face i + 1/2 once; the first one only
-    # provides the face below row ib0.
+    jlo = max(j0 - ORDER, 0)
+    jhi = min(j1 + ORDER, ny)
+    # primitives (u, v, c) of the rows below the block that the first face reads
+    # (ghost rows copy row 0), in a ring of four slots indexed by row % 4
+    for rr in range(ib0 - ORDER, ib0 + ORDER - 1):
+        primitives(h, hu, hv, min(max(rr, 0), nx - 1), jlo, jhi, gp, prim[rr % 4])
+    # Rows ib0-1 .. ib1-1: each computes the primitives of row i + ORDER and the x-face
+    # i + 1/2 once; the first one only provides the face below row ib0.
     for i in range(ib0 - 1, ib1):
         nxt = 1 - cur
         lo = bufs[cur]  # fluxes through the face below row i (i - 1/2)
         up = bufs[nxt]  # ... and above it (i + 1/2), computed now
+        primitives(h, hu, hv, min(i + ORDER, nx - 1), jlo, jhi, gp,
+                   prim[(i + ORDER) % 4])
+        pm = prim[(i - 1) % 4]  # rows i - 1 .. i + 2 (outer ones read at order 2)
+        pc = prim[i % 4]
+        pn = prim[(i + 1) % 4]
+        pp = prim[(i + 2) % 4]
         # transmissive edges: ghost rows copy rows 0 and nx - 1
         im = min(max(i - 1, 0), nx - 1)
         ic = max(i, 0)
@@ -282,9 +279,9 @@ def step_rows(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, ib0, ib1, j0, 
         ip = min(i + 2, nx - 1)
         for j in range(j0, j1):
             fh, fnl, fnr, ft, s = face_of(
-                h[im, j], pu[im, j], pv[im, j], h[ic, j], pu[ic, j], pv[ic, j], pc[ic, j],
-                h[inx, j], pu[inx, j], pv[inx, j], pc[inx, j], h[ip, j], pu[ip, j],
-                pv[ip, j], gp, g1, g2, drive, mus, inv_dx, hdry, hthin)
+                h[im, j], pm[0, j], pm[1, j], h[ic, j], pc[0, j], pc[1, j], pc[2, j],
+                h[inx, j], pn[0, j], pn[1, j], pn[2, j], h[ip, j], pp[0, j], pp[1, j],
+                gp, g1, g2, drive, mus, inv_dx, hdry, hthin)
             if s > smax:
                 smax = s
             up[0, j] = fh
@@ -310,8 +307,8 @@ def step_rows(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, ib0, ib1, j0, 
             jr = min(j + 1, ny - 1)
             jp = min(j + 2, ny - 1)
             gh_t, gnl_t, gnr_t, gt_t, s = face_of(
-                h[i, jm], pv[i, jm], pu[i, jm], h[i, jl], pv[i, jl], pu[i, jl], pc[i, jl],
-                h[i, jr], pv[i, jr], pu[i, jr], pc[i, jr], h[i, jp], pv[i, jp], pu[i, jp],
+                h[i, jm], pc[1, jm], pc[0, jm], h[i, jl], pc[1, jl], pc[0, jl], pc[2, jl],
+                h[i, jr], pc[1, jr], pc[0, jr], pc[2, jr], h[i, jp], pc[1, jp], pc[0, jp],
                 gp, g3, g2, 0.0, mus, inv_dx, hdry, hthin)
             if s > smax:
                 smax = s
@@ -344,13 +341,9 @@ def step_rows(h, hu, hv, pr, hn, hun, hvn, prn, hb, hub, hvb, wb, ib0, ib1, j0, 
                 hn[i, j] = hnew
                 hun[i, j] = mx
                 hvn[i, j] = my
-                un, vn, cn = cell_primitives(hnew, mx, my, gp)
-                prn[0, i, j] = un
-                prn[1, i, j] = vn
-                prn[2, i, j] = cn
                 imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j = track(
-                    i, j, hnew, mx, my, un, vn, cn, h0, p, imin, imax, jmin, jmax, amax,
-                    moving, changed, bad_i, bad_j)
+                    i, j, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving,
+                    changed, bad_i, bad_j)
             gh_b = gh_t
             gnr_b = gnr_t
             gt_b = gt_t
@@ -383,14 +376,11 @@ def max_speed(h, hu, hv, p, win):
 
 
 @template(STEPPER_TEMPLATES)
-def run(h, hu, hv, hn, hun, hvn, prims, win, full_window, t, t_end, amax, steps, max_steps,
-        p, stop_on_arrest, stop_on_outflow, front_j, front_thr, front, nfront, nthreads,
+def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_steps, p,
+        stop_on_arrest, stop_on_outflow, front_j, front_thr, front, nfront, nthreads,
         serial_below, margin):
     """Repeat :func:`step` until arrest, t_end, outflow, failure, max_steps or growth.
 
-    ``prims`` (ORDER + 1, 3, nx, ny) is the primitives' storage (u, v, c of the current and
-    the new state, and at order 2 of Heun's stage): 0 outside the window, like the second
-    state (the first set is computed here, on the window and ``ORDER`` cells around it).
     ``win`` (int64[4]: i0, i1, j0, j1) is updated in place; the window only grows.
     ``front`` (float64[n, 2]) receives (t, x-index position) rows from ``nfront`` on.
     ``nthreads`` is numba's thread count (4 row blocks per thread); ``serial_below`` > 0
@@ -411,11 +401,7 @@ def run(h, hu, hv, hn, hun, hvn, prims, win, full_window, t, t_end, amax, steps,
     nx, ny = h.shape
     nb_max = 4 * nthreads
     bufs = np.empty((nb_max, 2, 4, ny))
-    # primitives of the current state (prims[ka]) where the first step reads them
-    ka = 0
-    kb = 1
-    primitives(h, hu, hv, max(win[0] - ORDER, 0), min(win[1] + ORDER, nx),
-               max(win[2] - ORDER, 0), min(win[3] + ORDER, ny), p[P_GP], prims[ka])
+    prim = np.empty((nb_max, 4, 3, ny))
     # stage state of Heun's method (order 2); zero outside the window, like the others
     if ORDER == 2:
         h1 = np.zeros((nx, ny))
@@ -470,15 +456,14 @@ def run(h, hu, hv, hn, hun, hvn, prims, win, full_window, t, t_end, amax, steps,
             for stage in range(ORDER):
                 if stage == 0:
                     if ORDER == 1:
-                        dh_, dhu, dhv, dp = hn, hun, hvn, prims[kb]
+                        dh_, dhu, dhv = hn, hun, hvn
                     else:
-                        dh_, dhu, dhv, dp = h1, hu1, hv1, prims[2]
-                    sh, shu, shv, sp, w = h, hu, hv, prims[ka], 0.0
+                        dh_, dhu, dhv = h1, hu1, hv1
+                    sh, shu, shv, w = h, hu, hv, 0.0
                 else:
-                    sh, shu, shv, sp, w = h1, hu1, hv1, prims[2], 0.5
-                    dh_, dhu, dhv, dp = hn, hun, hvn, prims[kb]
-                nb = step(sh, shu, shv, sp, dh_, dhu, dhv, dp, h, hu, hv, w, i0, i1, j0, j1,
-                          dt, p, nb_max, bufs, red)
+                    sh, shu, shv, dh_, dhu, dhv, w = h1, hu1, hv1, hn, hun, hvn, 0.5
+                nb = step(sh, shu, shv, dh_, dhu, dhv, h, hu, hv, w, i0, i1, j0, j1, dt,
+                          p, nb_max, bufs, prim, red)
                 if stage < ORDER - 1:
                     for b in range(nb):
                         smax = max(smax, red[b, _SMAX])
@@ -514,7 +499,6 @@ def run(h, hu, hv, hn, hun, hvn, prims, win, full_window, t, t_end, amax, steps,
         h, hn = hn, h
         hu, hun = hun, hu
         hv, hvn = hvn, hv
-        ka, kb = kb, ka
         t += dt
         steps += 1
         outflow += out
