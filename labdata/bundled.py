@@ -6,6 +6,7 @@ import functools
 from dataclasses import dataclass, field
 from importlib import resources
 
+import numpy as np
 import pandas as pd
 
 from .csvtable import parse_table
@@ -47,6 +48,27 @@ class Dataset:
     def table(self, kind: str) -> pd.DataFrame:
         """Read one of the package's tables (a fresh copy each call)."""
         return _bundled_table(self.name, kind).copy()
+
+    def experiment_ids(self) -> frozenset:
+        """The experiment ids of the package's ``releases`` table (empty without one)."""
+        return frozenset(_release_rows(self.name)) if self.has("releases") else frozenset()
+
+    def release_rows(self, exp_id: str) -> pd.DataFrame | None:
+        """The ``releases`` rows of one experiment (a fresh copy, index from 0), or None."""
+        if not self.has("releases"):
+            return None
+        rows = _release_rows(self.name).get(exp_id)
+        return None if rows is None else rows.copy()
+
+
+@functools.lru_cache(maxsize=None)
+def _release_rows(name: str) -> dict[str, pd.DataFrame]:
+    """A package's ``releases`` rows by experiment id, split once: selecting rows of a
+    table of unit-aware columns costs milliseconds, and a sweep asks for each release often."""
+    frame = _bundled_table(name, "releases")
+    ids = frame["experiment_id"].to_numpy()
+    return {e: frame.iloc[np.flatnonzero(ids == e)].reset_index(drop=True)
+            for e in dict.fromkeys(ids)}
 
 
 @functools.lru_cache(maxsize=None)

@@ -76,6 +76,19 @@ LOCK_TIMEOUT = 120.0
 _LOCKS: dict[tuple[int, str], filelock.FileLock] = {}
 
 
+@functools.lru_cache(maxsize=None)
+def _packages_table(datasets: tuple[Dataset, ...], kind: str) -> pd.DataFrame:
+    """One table kind of the packages, in storage units, with a ``dataset`` column (built
+    once per set of packages: the packages are read-only and the conversion costs
+    milliseconds per call)."""
+    parts = [(d.name, _to_canonical(d.table(kind))) for d in datasets if d.has(kind)]
+    if not parts:
+        return pd.DataFrame({c: [] for c in KINDS[kind].required})
+    out = pd.concat([frame for _, frame in parts], ignore_index=True)
+    out.insert(0, "dataset", [name for name, frame in parts for _ in range(len(frame))])
+    return out
+
+
 def _store_lock(root: Path) -> filelock.FileLock:
     """The one lock object per store in this process (re-entrant within a thread); a forked
     child makes its own (a lock object may not cross a fork)."""
@@ -259,8 +272,8 @@ class Store:
         return [(d, d.table("releases")) for d in self.datasets if d.has("releases")]
 
     def _bundled_owner(self, exp_id: str) -> Dataset | None:
-        for d, frame in self._bundled_releases():
-            if exp_id in set(frame["experiment_id"]):
+        for d in self.datasets:
+            if exp_id in d.experiment_ids():
                 return d
         return None
 
@@ -297,10 +310,10 @@ class Store:
 
     # ------------------------------------------------------------------ releases
     def _release_frame(self, exp_id: str) -> tuple[pd.DataFrame, str]:
-        for d, frame in self._bundled_releases():
-            hit = frame[frame["experiment_id"] == exp_id]
-            if len(hit):
-                return hit.reset_index(drop=True), f"bundled:{d.name}"
+        for d in self.datasets:
+            hit = d.release_rows(exp_id)
+            if hit is not None:
+                return hit, f"bundled:{d.name}"
         frame = self._user_release(exp_id)
         if frame is None:
             raise StoreError(f"unknown experiment {exp_id!r}")
@@ -340,7 +353,7 @@ class Store:
     @_locked_read
     def measurement_status(self, exp_id: str) -> dict[str, str]:
         """``{"perimeter": "present" | "not measured", "profile": ..., "front": ...}``."""
-        self._release_frame(exp_id)  # raises for unknown ids
+        self.origin(exp_id)  # raises for unknown ids
         d = self._user_dirs().get(exp_id)
         return {k: PRESENT if d is not None and (d / f"{k}.csv").is_file() else NOT_MEASURED
                 for k in MEASUREMENT_KINDS}
@@ -424,13 +437,7 @@ class Store:
         return out.set_index("experiment_id")
 
     def _concat(self, kind: str) -> pd.DataFrame:
-        parts = [_to_canonical(d.table(kind)) for d in self.datasets if d.has(kind)]
-        if not parts:
-            return pd.DataFrame({c: [] for c in KINDS[kind].required})
-        out = pd.concat(parts, ignore_index=True)
-        out.insert(0, "dataset", [d.name for d in self.datasets if d.has(kind)
-                                  for _ in range(len(d.table(kind)))])
-        return out
+        return _packages_table(self.datasets, kind).copy()
 
     def materials(self) -> pd.DataFrame:
         """Material properties (Table I of each package), with a ``dataset`` column."""
