@@ -59,6 +59,24 @@ def test_forty_releases(store):
     assert set(e["origin"]) == {"bundled:maeno2013"}
 
 
+def test_tables_read_once_are_handed_out_as_copies(store):
+    """The package tables and release rows are split and converted once per process: what
+    a caller gets is its own copy, and every release agrees with the experiments table."""
+    m = store.materials()
+    m.loc[:, "material"] = "changed"
+    assert set(store.materials()["material"]) == {"ballotini-100", "ballotini-400"}
+    e = store.experiments()
+    for exp_id in e.index:
+        r = store.release(exp_id)
+        assert r.mass.m_as("kg") == magnitudes(e.loc[[exp_id], "mass"], "kg")[0]
+        assert r.slope.m_as("degree") == magnitudes(e.loc[[exp_id], "slope"], "degree")[0]
+        assert store.origin(exp_id) == "bundled:maeno2013"
+    with pytest.raises(LookupError, match="unknown experiment"):
+        store.release("no-such-experiment")
+    with pytest.raises(LookupError, match="unknown experiment"):
+        store.measurement_status("no-such-experiment")
+
+
 def test_aspect_ratio_mismatch_warning(store):
     warnings = store.check()
     w = next(w for w in warnings if w.experiment_id == "maeno2013-d100-M0.5-th00")
