@@ -209,8 +209,10 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_ma
     32-33 s): not taken, as the cold start matters more.  Storing each updated cell's
     primitives (u, v, c) for the next stage, instead of computing them per row into the
     ring of four rows (one division and one square root less per cell, three more arrays
-    written and read), was slower on the bench's scenes: by medians 1.09-1.30 of the time,
-    by fastest runs 1.10-1.16 (one thread; revision fe70587): not taken.
+    written and read), was no faster on the bench's three scenes, and likely slower: every
+    ratio above 1 in two runs, by medians 1.09-1.30 of the time and by fastest runs
+    1.10-1.16 in the second, where the old kernels timed twice gave 0.94-1.27 and 0.96-1.15
+    (one thread; revision fe70587): not taken.
     """
     nrows = i1 - i0
     bsize = (nrows + nb_max - 1) // nb_max
