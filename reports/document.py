@@ -243,7 +243,7 @@ def build_document(result, *, figures=None, meta=None, cost=None, stability=None
                     c["quote"]]
                    for c in result.claims])]))
     if cost:
-        doc.sections.append(cost_study_section(cost))
+        doc.sections.append(cost_study_section(cost, (figures or {}).get("cost")))
     if stability:
         doc.sections.append(stability_study_section(stability))
     return doc
@@ -283,8 +283,9 @@ def _mm(dx) -> str:
     return "" if dx is None else f"{dx * 1e3:g} mm"
 
 
-def cost_study_section(study: dict) -> Section:
-    """The tables of an accuracy-against-cost study (``CostStudy.as_dict`` or its JSON)."""
+def cost_study_section(study: dict, figures=None) -> Section:
+    """The tables of an accuracy-against-cost study (``CostStudy.as_dict`` or its JSON),
+    and its error-against-time figures when given (list of :class:`Figure`)."""
     info = study.get("info", {})
     blocks = []
     if info:
@@ -293,7 +294,8 @@ def cost_study_section(study: dict) -> Section:
             f"schemes: {', '.join(info.get('schemes', []))}; numba threads: "
             f"{info.get('numba_threads')}. Errors: {cell_text(info.get('errors'))}. "
             f"Timing: {cell_text(info.get('timing'))}."))
-    metrics = [m for m in ("l1_depth", "front", "x_d", "h_inf", "aspect_ratio")
+    metrics = [m for m in ("l1_depth", "front", "x_d", "x_up", "y_inf", "aspect_ratio",
+                           "h_inf")
                if any(r.get(m) is not None for r in study.get("rows", []))]
     blocks.append(Table(["case", "scheme", "dx", "wall time [s]", *metrics],
                         [[r["case"], r["scheme"], _mm(r["dx_m"]), r["wall_time_s"],
@@ -318,6 +320,19 @@ def cost_study_section(study: dict) -> Section:
                           "case over the cases)",
                           [Table(["metric", "tolerance", "scheme", "dx", "total wall [s]",
                                   "worst error", "worst case"], rows)]))
+    levels = info.get("accuracy_levels") or []
+    summ = study.get("settings_summary", {})
+    if levels:
+        def text(st):
+            return (f"{st['scheme']} at {_mm(st['dx_m'])} ({st['wall_time_s']:.3g} s)"
+                    if st else "none of the study's settings")
+        blocks.append(Section("cost_accuracy", "Cheapest setting reaching 1, 2 and 5 % "
+                              "(worst case over the cases, summed loop time)", [
+            Table(["metric", *[f"{lv:.0%}" for lv in levels]],
+                  [[m, *[text(v["cheapest_at"].get(f"{lv:g}")) for lv in levels]]
+                   for m, v in summ.items() if "cheapest_at" in v])]))
+    if figures:
+        blocks.append(Section("cost_figures", "Error against wall time", list(figures)))
     if study.get("effects"):
         blocks.append(Section("cost_effects", "The cost of each effect (paper grid, "
                               "M = 0.5 kg, theta = 10 deg)", [

@@ -38,7 +38,7 @@ def _best(infos):
 
 
 def _ok(result, info):
-    rec = result.records.get(info["case_id"])
+    rec = result.judged.get(info["case_id"]) or result.records.get(info["case_id"])
     return None if rec is None or rec.status == "failed" else rec
 
 
@@ -69,7 +69,8 @@ def _experiment_figures(result, eid, infos, figs) -> None:
         fig))
     if "front" in meas:
         fr = [(i["label"], r.front) for i in infos
-              if (r := result.records.get(i["case_id"])) is not None and r.front is not None]
+              if (r := result.judged.get(i["case_id"]) or result.records.get(i["case_id"]))
+              is not None and r.front is not None]
         fig, ax = F.new_figure()
         F.front_series(fr[:MAX_CURVES], lab=meas["front"], ax=ax, title=eid)
         figs["fronts"].append(_figure(f"{eid}: front position against time (Fig. 14)", fig))
@@ -137,6 +138,40 @@ def _heatmap(result) -> tuple:
     F.error_heatmap(values, em.get("experiments", []), em.get("sets", []), ax=ax)
     return _figure("largest |error|/tolerance per experiment and parameter set (above 1 "
                    "fails; blank: not compared)", fig)
+
+
+def cost_study_figures(study: dict) -> list:
+    """Error against wall time per metric of a saved cost study, orders 1 and 2 as lines.
+
+    Parameters
+    ----------
+    study : dict
+        ``CostStudy.as_dict()`` or its saved JSON.
+
+    Returns
+    -------
+    list of Figure
+        One per metric of the study's settings summary: the worst relative error over the
+        cases [-] against the summed loop time [s], each scheme option a line through its
+        grid spacings, the tolerance dashed.
+    """
+    summ = study.get("settings_summary") or {}
+    metrics = [m for m in summ if summ[m].get("points")]
+    if not metrics:
+        return []
+    drafts = []
+    with F.style():
+        for m in metrics:
+            fig, ax = F.new_figure(figsize=(5.0, 3.6))
+            tol = (study.get("cheapest", {}).get(m) or {}).get("tolerance")
+            F.error_vs_time(summ[m]["points"], pareto=(study.get("pareto") or {}).get(m),
+                            tolerance=tol, ax=ax, metric=m,
+                            title=f"{m}: worst of {len(summ[m]['cases'])} case(s)")
+            drafts.append((f"{m}: error against the reference solution against wall time, "
+                           "per scheme option (orders 1 and 2), through the grid spacings",
+                           fig))
+    pngs = F.render_png_base64([fig for _, fig in drafts])
+    return [Figure(caption, png) for (caption, _), png in zip(drafts, pngs)]
 
 
 def build_figures(result) -> dict:

@@ -80,18 +80,22 @@ def uncertainty_section(result, *, figures: bool = True) -> Section:
                                  d["observed_order"], d["converged"],
                                  ", ".join(d["defaults_used"])])
         sec.blocks.append(Section("prediction", "The model's own band (with or without data)", [
-            Paragraph(f"value ± {k:g} sqrt(u_num^2 + u_input^2) at the chosen grid; the "
-                      "last column lists the inputs whose uncertainty is a default of the "
+            Paragraph(f"value ± {k:g} sqrt(u_num^2 + u_input^2) on the grid the verdict "
+                      "judges (half the chosen cell size with a grid study); the last "
+                      "column lists the inputs whose uncertainty is a default of the "
                       "tolerance file (its reason is in the file)."),
             Table(["case", "prediction", "u_num", "u_input", "observed order", "converged",
                    "inputs with a default"], rows)], detail=len(rows) > 40))
         edges = [(c["case_id"], c["edge_study"]) for c in result.cases if c.get("edge_study")]
         if edges:
-            sec.blocks.append(Section("edges", "x_d under two edge definitions", [
-                Paragraph("One-grain contour (the default, what a lab sees) against the "
-                          "smallest contour holding 99 % of the volume: x_d on the three "
-                          "grids, the convergence type, observed order and u_num [cm]."),
-                Table(["case", "edge", "x_d (dx, 2dx, 4dx) [cm]", "kind", "observed order",
+            sec.blocks.append(Section("edges", "x_d under five edge definitions", [
+                Paragraph("The 1 mm contour (the default: the paper's outermost model "
+                          "contour, which converges at order 2) beside one and three grains, "
+                          "h0/100 and the smallest contour holding 99 % of the volume: x_d "
+                          "on the study's three grids (finest first), the convergence type, "
+                          "observed order and u_num [cm].  The one-grain runout is shown as "
+                          "it is: it does not converge on these grids."),
+                Table(["case", "edge", "x_d (dx/2, dx, 2dx) [cm]", "kind", "observed order",
                        "u_num [cm]", "converged"],
                       [[cid, name, ", ".join(f"{v * 100:.2f}" for v in g["phi"]), g["kind"],
                         g["observed_order"], _cm(g["u_num"]), g["converged"]]

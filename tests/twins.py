@@ -11,7 +11,7 @@ ever written into the bundled dataset.
 
 What is "measured" (all lengths in metres, release-axis frame, as the store expects):
 
-* **perimeter** -- the model's one-grain edge contour (:func:`validation.metrics.model_perimeter`)
+* **perimeter** -- the model's default edge contour (1 mm, :func:`validation.metrics.model_perimeter`)
   resampled to vertices about ``vertex_spacing`` apart along the outline, always keeping the
   four extreme vertices (largest and smallest x and y), then each vertex moved by
   independent N(0, sigma_xy^2) in x and in y;
@@ -76,6 +76,10 @@ class Twin:
         Released mass [kg].
     dx : float
         Cell size of the run that makes the twin [m]; the grid covers the paper's plane.
+    order : int
+        Spatial order of that run (1 or 2).  A twin that tests a calibration or a band is
+        made on a grid finer than the fit's (and, where it can, at the other order), never
+        on the fit's own grid, where the grid error would cancel.
     sigma_xy, sigma_depth, sigma_front : float
         Standard deviations of the noise on perimeter vertices (each of x and y), pin
         depths and front positions [m].
@@ -100,6 +104,7 @@ class Twin:
     slope: float = 10.0
     mass: float = 0.5
     dx: float = FINE_DX
+    order: int = 2
     sigma_xy: float = 2e-3
     sigma_depth: float = 1e-3
     sigma_front: float = 5e-3
@@ -133,7 +138,7 @@ class Twin:
         h0 = cylinder_height(self.mass, paper.BULK_DENSITY, paper.R0)
         return paper_scene(h0, math.radians(self.slope), self.friction_law(), r0=paper.R0,
                            grain_diameter=paper.GRAIN_DIAMETER, dx=self.dx, nx=nx, ny=ny,
-                           release_x=paper.RELEASE_X,
+                           release_x=paper.RELEASE_X, order=self.order,
                            outputs=Outputs(front="front" in self.tables))
 
 

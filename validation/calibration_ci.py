@@ -195,7 +195,7 @@ def grid_check(targets, law: str, resolution, cache: RunCache, fit_result: dict,
     from .cases import Resolution
 
     t0 = time.monotonic()
-    fine = Resolution(f"{resolution.dx * 500:g}mm", resolution.dx / 2)
+    fine = Resolution(f"{resolution.dx * 500:g}mm", resolution.dx / 2, resolution.order)
     obj = Objective(targets, law, fine, cache, free=[n for n in fit_result["parameters"]
                                                      if n not in LAWS[law]])
     theta0 = [fit_result["parameters"][n] for n in obj.names]
@@ -211,8 +211,106 @@ def grid_check(targets, law: str, resolution, cache: RunCache, fit_result: dict,
             "exceeds_ci": exceeds, "runs": obj.runs, "wall_time_s": time.monotonic() - t0}
 
 
+#: Safety factor of the two-grid term of a calibration interval (Roache's value for a
+#: study on two grids) [-].
+GRID_FS = 3.0
+
+
+def with_grid_term(law_result: dict, grid: dict, order: float) -> dict:
+    """Centre a law's intervals on the fit at dx/2 and widen them by the grid shift.
+
+    The profile interval of the fit at dx covers measurement and solver noise; the refit at
+    dx/2 (:func:`grid_check`) moves each parameter by ``s``.  Taken as a two-grid study of
+    the fitted parameter (Roache's two-grid GCI: safety factor 3 with the scheme's formal
+    order p), the fine fit is uncertain by ``G = 3 |s| / (2^p - 1)`` (95 %): ``|s|`` at
+    order 2, which covers the remaining bias ``|s| / (2^q - 1)`` of a parameter converging
+    at any order ``q >= 1``.  The interval becomes
+    ``theta_fine -+ sqrt(w^2 + G^2)`` on each side, ``w`` the profile half-width on that
+    side; an open side stays open.
+
+    Parameters
+    ----------
+    law_result : dict
+        :func:`law_json` of the fit at dx (changed in place and returned).
+    grid : dict
+        :func:`grid_check` of it.
+    order : float
+        The scheme's formal order p (the runs' spatial order, 1 or 2).
+
+    Returns
+    -------
+    dict
+        ``law_result`` with ``parameters`` (the fit at dx/2), ``ci95`` (the widened
+        interval), ``parameters_at_dx``, ``ci95_profile`` (the profile interval at dx),
+        ``grid_term`` (``G`` per parameter [degree]) and ``standard_error`` combined with
+        ``G / 2`` (``standard_error_profile`` keeps the fit's own).
+    """
+    den = 2.0 ** order - 1.0
+    theta_c = dict(law_result["parameters"])
+    prof = {n: list(v) for n, v in law_result["ci95"].items()}
+    bounds = law_result.get("bounds") or {}
+    term, ci = {}, {}
+    for n, tc in theta_c.items():
+        tf = grid["parameters"][n]
+        g = GRID_FS * abs(grid["shift"][n]) / den
+        lo, hi = prof[n]
+        wl = None if lo is None else tc - lo
+        wh = None if hi is None else hi - tc
+        side = [None if wl is None else tf - math.hypot(wl, g),
+                None if wh is None else tf + math.hypot(wh, g)]
+        b_lo, b_hi = bounds.get(n, (-math.inf, math.inf))
+        # a side the grid term pushes past the range the fit explores is not bounded
+        if side[0] is not None and side[0] <= b_lo:
+            side[0] = None
+        if side[1] is not None and side[1] >= b_hi:
+            side[1] = None
+        ci[n] = side
+        term[n] = g
+    se = dict(law_result.get("standard_error") or {})
+    law_result.update({"parameters_at_dx": theta_c, "ci95_profile": prof,
+                       "parameters": {n: float(grid["parameters"][n]) for n in theta_c},
+                       "ci95": ci, "grid_term": term, "standard_error_profile": se,
+                       "standard_error": {n: (None if v is None else
+                                              math.hypot(v, term[n] / 2.0))
+                                          for n, v in se.items()}})
+    _reclassify(law_result)
+    b = law_result.get("bayes")
+    if b and b.get("ci95"):
+        b["ci95_at_dx"] = {n: list(v) for n, v in b["ci95"].items()}
+        for n, (lo, hi) in b["ci95_at_dx"].items():
+            s, g = grid["shift"].get(n, 0.0), term.get(n, 0.0)
+            med = b["median"][n]
+            b["ci95"][n] = [None if lo is None else med + s - math.hypot(med - lo, g),
+                            None if hi is None else med + s + math.hypot(hi - med, g)]
+        b["note"] = ("posterior sampled at dx; its interval moved by the refit's shift and "
+                     "widened by the grid term, as the profile interval")
+    return law_result
+
+
+def _reclassify(law_result: dict) -> None:
+    """Interval kinds and identifiability after the grid term opened or widened a side."""
+    for n, (lo, hi) in law_result["ci95"].items():
+        if lo is not None and hi is not None:
+            wide = n == "i0" and hi > I0_WIDE_RATIO * lo
+            if wide:
+                law_result["ci95_kind"][n] = (
+                    f"closed but wide (more than a factor {I0_WIDE_RATIO:g} with the grid "
+                    "term): not identifiable from these data")
+        else:
+            wide = False
+            law_result["ci95_kind"][n] = (
+                "open on both sides: not identifiable from these data" if lo is None and
+                hi is None else "one-sided: only an upper limit" if lo is None else
+                "one-sided: only a lower limit")
+        if (lo is None or hi is None or wide) and law_result["identifiable"].get(n):
+            law_result["identifiable"][n] = False
+            law_result["messages"].append(
+                f"{n}: not identifiable from these data once the grid is included "
+                f"({law_result['ci95_kind'][n]})")
+
+
 def calibrate(store, experiment_ids, laws=("coulomb", "mu_i"), *, resolution, cache_dir=None,
-              user_bounds=None, progress=None, check_grid: bool = False,
+              user_bounds=None, progress=None, check_grid: bool = True,
               per_experiment: bool = False, leave_one_out: bool = False,
               loo_uncertainty: str = "numerical", free=(), method: str = "profile",
               bayes: dict | None = None) -> dict:
@@ -231,8 +329,10 @@ def calibrate(store, experiment_ids, laws=("coulomb", "mu_i"), *, resolution, ca
     progress : callable, optional
         ``progress(law, evaluations)``.
     check_grid : bool
-        Also refit at half the cell size (:func:`grid_check`) and say whether the grid
-        moves the angles by more than their intervals.
+        Also refit at half the cell size (:func:`grid_check`, the default): the reported
+        parameters are then the fit at dx/2 and their 95 % intervals include the grid
+        shift (:func:`with_grid_term`).  False fits on one grid, whose intervals cover
+        measurement noise only (the result says so).
     per_experiment : bool
         With several experiments, also fit each one alone and list the fits side by side
         (``per_experiment``: parameters, ci95, identifiable, table2_best, converged), so a
@@ -282,7 +382,8 @@ def calibrate(store, experiment_ids, laws=("coulomb", "mu_i"), *, resolution, ca
     sets = table_ii_sets(store)
     cache = RunCache(cache_dir)
     out = {"experiments": [t.experiment_id for t in targets],
-           "resolution": {"name": resolution.name, "dx_m": resolution.dx},
+           "resolution": {"name": resolution.name, "dx_m": resolution.dx,
+                          "order": resolution.order, "two_grids": bool(check_grid)},
            "solver_version": __version__,
            "sigma_source": {t.experiment_id: t.sigma_source for t in targets}}
     for law in laws:
@@ -313,13 +414,19 @@ def calibrate(store, experiment_ids, laws=("coulomb", "mu_i"), *, resolution, ca
                 if bad:
                     out[law]["messages"].append(
                         f"halving the cell size moves {n} by {g['shift'][n]:+.2f} deg, more than "
-                        "its 95 % interval: the interval does not cover the grid's bias; "
-                        f"calibrate at --resolution {g['resolution']['name']} or finer")
+                        "the profile interval at the fit's grid: the grid dominates the "
+                        "uncertainty of the fit")
+            with_grid_term(out[law], g, resolution.order)
+        else:
+            out[law]["messages"].append(
+                "fitted on one grid (--single-grid): the 95 % interval covers measurement "
+                "noise only, not the grid's bias on the angles")
     if leave_one_out:
         from .calibration_loo import leave_one_out as loo
         out["predictions"] = loo(store, targets, laws, resolution=resolution, cache=cache,
                                  cache_dir=cache_dir, sets=sets, user_bounds=user_bounds,
-                                 progress=progress, uncertainty=loo_uncertainty, free=free)
+                                 progress=progress, uncertainty=loo_uncertainty, free=free,
+                                 two_grids=check_grid)
     out["wall_time_s"] = time.monotonic() - t0
     out["cache"] = {"dir": None if cache_dir is None else str(cache_dir), "hits": cache.hits,
                     "misses": cache.misses, "writes": cache.writes}
@@ -328,4 +435,4 @@ def calibrate(store, experiment_ids, laws=("coulomb", "mu_i"), *, resolution, ca
 
 __all__ = ["CHI2_95", "RHO_MAX", "CI_XTOL", "NOISE_ALLOWANCE", "I0_WIDE_RATIO", "covariance",
            "intervals", "objective_noise", "profile_interval", "fit_law", "law_json",
-           "grid_check", "calibrate"]
+           "grid_check", "GRID_FS", "with_grid_term", "calibrate"]

@@ -55,7 +55,7 @@ def verdict_counts(rows) -> dict:
 
 def leave_one_out(store, targets, laws, *, resolution, cache, cache_dir, sets,
                   user_bounds=None, progress=None, uncertainty: str = "numerical",
-                  free=()) -> list[dict]:
+                  free=(), two_grids: bool = True) -> list[dict]:
     """One prediction per (left-out experiment, law).
 
     Parameters
@@ -79,6 +79,9 @@ def leave_one_out(store, targets, laws, *, resolution, cache, cache_dir, sets,
         Uncertainty terms of the left-out experiment's verdicts.
     free : iterable of str
         Parameters freed beyond the angles (``("i0",)``: mu(I)'s I0).
+    two_grids : bool
+        Refit each law at dx/2 and predict with that fit, its interval widened by the
+        shift (:func:`validation.calibration_ci.with_grid_term`), as ``calibrate`` does.
 
     Returns
     -------
@@ -88,7 +91,7 @@ def leave_one_out(store, targets, laws, *, resolution, cache, cache_dir, sets,
         validation rows of the left-out experiment, as dicts), ``verdicts`` (counts) and
         ``wall_time_s``.
     """
-    from .calibration_ci import fit_law, law_json
+    from .calibration_ci import fit_law, grid_check, law_json, with_grid_term
     from .harness import validate_experiment
 
     if len(targets) < 2:
@@ -102,9 +105,12 @@ def leave_one_out(store, targets, laws, *, resolution, cache, cache_dir, sets,
             t0 = time.monotonic()
             label = f"{law} without {left.experiment_id}"
             cb = (lambda n, label=label: progress(label, n)) if progress else None
-            fit = law_json(fit_law(train, law, resolution, cache, sets,
-                                   (user_bounds or {}).get(law), cb,
-                                   tuple(free) if law == "mu_i" else ()))
+            lf = fit_law(train, law, resolution, cache, sets, (user_bounds or {}).get(law), cb,
+                         tuple(free) if law == "mu_i" else ())
+            fit = law_json(lf)
+            if two_grids:
+                with_grid_term(fit, grid_check(train, law, resolution, cache, fit, lf.bounds),
+                               resolution.order)
             ps = fitted_param_set(law, fit, f"loo-{law}")
             u_in = fit_uncertainties(fit, names)
             rows = validate_experiment(store, left.experiment_id, resolution, uncertainty,

@@ -42,7 +42,10 @@ def _interval_text(law_result: dict) -> str:
         lo_t = "open" if lo is None else f"{lo:.3f}"
         hi_t = "open" if hi is None else f"{hi:.3f}"
         parts.append(f"{n} [{lo_t}, {hi_t}] deg ({law_result['ci95_kind'][n]})")
-    return "95 % profile-likelihood intervals: " + "; ".join(parts)
+    what = ("95 % intervals (profile likelihood at dx with the shift of the refit at dx/2)"
+            if law_result.get("grid_term") else
+            "95 % profile-likelihood intervals (one grid: measurement noise only)")
+    return what + ": " + "; ".join(parts)
 
 
 def set_rows(result: dict, name: str) -> list[dict]:

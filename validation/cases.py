@@ -28,22 +28,17 @@ from .units import (ReleaseSI, UnitInputError, friction_rows_si, measurements_si
 #: The paper's plane: 2 m down-slope x 1.2 m across (Section II).
 PLANE_LENGTH, PLANE_WIDTH = paper.PLANE_LENGTH, paper.PLANE_WIDTH
 
-#: Resolution presets: cell size [m].
-#:
-#: What each costs and buys, from ``slumplab study cost`` (HLLC first order, the 12 paper
-#: releases M = 0.5/2.5 kg x theta = 0/10/15 deg x Coulomb 30 / mu(I) 24-30 deg, 1 thread;
-#: relative errors against the Richardson extrapolation of the 2.5 and 1.25 mm answers,
-#: median (worst); the extrapolation assumes order 1, which x_d does not show yet, so read
-#: them as lower bounds):
-#:
-#: ========  =====  ============  ============  ============  =================
-#: preset    dx     x_d           h_inf         y_inf/x_inf   run time (median)
-#: ========  =====  ============  ============  ============  =================
-#: quick     10 mm  20 % (30 %)   14 % (25 %)   0.2 % (3.6 %)  7 ms
-#: standard  5 mm   16 % (22 %)   12 % (18 %)   0.3 % (3.6 %)  58 ms
-#: paper     2.5mm  11 % (15 %)   7 % (10 %)    0.2 % (3.6 %)  0.5 s
-#: ========  =====  ============  ============  ============  =================
+#: Resolution presets: cell size [m].  What each costs and buys is measured by
+#: ``slumplab study cost`` (docs/performance.md).
 RESOLUTIONS = {"quick": 10e-3, "standard": 5e-3, "paper": 2.5e-3}
+
+#: Spatial order of the validation tier's and calibration's runs: 2, the MUSCL option,
+#: whose deposit depth and 1e-2 h0 edge converge on the grids the suite uses, where the
+#: paper's first-order scheme is still several per cent away (docs/architecture.md,
+#: "Which scheme a verdict uses").  The reproduction tier keeps the paper's order 1.
+DEFAULT_ORDER = 2
+#: The orders a user may choose (the solver's).
+ORDERS = (1, 2)
 
 #: Default I0 of the mu(I) law (Sec. IV, GDR MiDi) [-].
 DEFAULT_I0 = paper.I0
@@ -61,10 +56,14 @@ class Resolution:
         ``quick``, ``standard``, ``paper`` or the text the user gave (``"4mm"``).
     dx : float
         Cell size [m].
+    order : int
+        Spatial order of the runs: 1 (the paper's first-order Godunov scheme) or 2 (MUSCL
+        with minmod slopes and Heun's method; :data:`DEFAULT_ORDER`).
     """
 
     name: str
     dx: float
+    order: int = DEFAULT_ORDER
 
     @property
     def grid(self) -> tuple[int, int]:
@@ -73,30 +72,40 @@ class Resolution:
                 max(1, int(round(PLANE_WIDTH / self.dx))))
 
     def describe(self) -> str:
-        """One line: ``standard: dx = 5 mm, 400 x 240 cells (2 m x 1.2 m)``."""
+        """One line: ``standard: dx = 5 mm, order 2, 400 x 240 cells (2 m x 1.2 m)``."""
         nx, ny = self.grid
-        return (f"{self.name}: dx = {self.dx * 1e3:g} mm, {nx} x {ny} cells "
-                f"({nx * self.dx:g} m x {ny * self.dx:g} m)")
+        return (f"{self.name}: dx = {self.dx * 1e3:g} mm, order {self.order}, {nx} x {ny} "
+                f"cells ({nx * self.dx:g} m x {ny * self.dx:g} m)")
 
 
-def parse_resolution(text: str | None) -> Resolution:
+def parse_resolution(text: str | None, order: int = DEFAULT_ORDER) -> Resolution:
     """A preset name or a length with its unit (``"5mm"``) -> :class:`Resolution`.
+
+    Parameters
+    ----------
+    text : str or None
+        ``quick``, ``standard`` (None), ``paper`` or a cell size with its unit.
+    order : int
+        Spatial order of the runs (:data:`ORDERS`).
 
     Raises
     ------
     UnitInputError
-        For a bare number, a non-length or a cell size outside [0.5 mm, 50 mm].
+        For a bare number, a non-length, a cell size outside [0.5 mm, 50 mm] or an order
+        the solver does not offer.
     """
+    if order not in ORDERS:
+        raise UnitInputError(f"order {order!r}: choose one of {', '.join(map(str, ORDERS))}")
     if text is None:
         text = "standard"
     key = text.strip().lower()
     if key in RESOLUTIONS:
-        return Resolution(key, RESOLUTIONS[key])
+        return Resolution(key, RESOLUTIONS[key], order)
     dx = parse_length(text)
     if not (0.5e-3 <= dx <= 50e-3):
         raise UnitInputError(f"resolution {text!r}: the cell size must lie between 0.5 mm and "
                              "50 mm on the 2 m x 1.2 m plane")
-    return Resolution(text.strip(), dx)
+    return Resolution(text.strip(), dx, order)
 
 
 @dataclass(frozen=True)
@@ -241,7 +250,8 @@ class Case:
         return "front" in self.measured
 
     def scene(self) -> Scene:
-        """The paper's scene for this case (2 m x 1.2 m plane, release 0.5 m from the top).
+        """The paper's scene for this case (2 m x 1.2 m plane, release 0.5 m from the top),
+        at the resolution's cell size and order.
 
         Only the front series is optional output, and it is asked for only where a front
         series was measured.
@@ -250,7 +260,8 @@ class Case:
         rel = self.release
         return paper_scene(rel.h0, rel.slope, self.params.friction(), r0=rel.r0,
                            grain_diameter=rel.grain_diameter, dx=self.resolution.dx,
-                           nx=nx, ny=ny, outputs=Outputs(front=self.wants_front))
+                           nx=nx, ny=ny, order=self.resolution.order,
+                           outputs=Outputs(front=self.wants_front))
 
 
 def _safe(text: str) -> str:
@@ -309,7 +320,8 @@ def build_cases(store, resolution: Resolution, selection: str = "default",
     return cases
 
 
-__all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "SELECTIONS", "Resolution",
+__all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "DEFAULT_ORDER", "ORDERS",
+           "SELECTIONS", "Resolution",
            "parse_resolution", "ParamSet", "table_ii_sets", "best_fit_sets", "best_fit_for",
            "saved_param_sets", "param_sets_of",
            "Case", "load_experiments", "build_cases"]

@@ -1,20 +1,22 @@
 """Edge definitions of a model deposit, and the grid convergence of x_d under each.
 
-The default edge of a model deposit is the one-grain contour ``h = d``
-(:func:`validation.metrics.default_edge_threshold`): where a lab observer sees the last
-grains.  The alternative here is defined by the deposited volume: the contour
-``h = h_V`` at the largest depth ``h_V`` for which the cells with ``h >= h_V`` hold at least
-a fraction ``f`` (99 %) of the volume, i.e. the smallest contour enclosing 99 % of the
-material.  It ignores the thin fringe that a first-order scheme smears over a few cells,
-which moves the one-grain edge as the grid is refined.
+A model deposit ends in a film that thins without limit, so where its "edge" lies is a
+choice.  Five definitions are studied, each located inside the edge cell from the
+reconstructed depth (:func:`validation.metrics.field_metrics`):
 
-:func:`edge_study` runs the three-grid study of :mod:`validation.gci` on ``x_d`` for both
-definitions; every validation case of ``slumplab validate --uncertainty numerical|full``
+* ``one_grain``: the contour ``h = d`` (where a lab observer sees the last grains);
+* ``three_grains``: ``h = 3 d``;
+* ``1mm``: ``h = 1 mm``, the default (:func:`validation.metrics.default_edge_threshold`):
+  the outermost contour the paper draws for its model deposits (Fig. 16);
+* ``h0/100``: ``h = 10^-2 h0``, a fraction of the release height;
+* ``volume_99``: the smallest contour enclosing 99 % of the material
+  (:func:`volume_edge_threshold`).
+
+:func:`edge_study` runs the three-grid study of :mod:`validation.gci` on ``x_d`` for every
+definition; every validation case of ``slumplab validate --uncertainty numerical|full``
 carries it (``edge_study`` in results.json), and ``python -m slumplab.validation.edges
-[DX ...]`` prints it for the paper's release (M = 0.5 kg, theta = 10 deg, Coulomb 30 deg).
-The one-grain edge stays the default: it is what a lab measures.
-
-Finding (``python -m slumplab.validation.edges 5mm 2.5mm 1.25mm``): see :data:`FINDING`.
+[--order N] DX ...`` prints x_d of the paper's release under each definition at each cell
+size.  What converges, measured on fine ladders: see :data:`FINDING`.
 """
 
 from __future__ import annotations
@@ -56,91 +58,112 @@ def volume_edge_threshold(h, fraction: float = VOLUME_FRACTION) -> float:
     return float(d[min(k, d.size - 1)])
 
 
-def edge_x_d(rec, grain_diameter: float) -> dict:
-    """x_d of one run under each edge definition [m]."""
+#: The edge definitions: name -> depth of the contour [m] from (grain diameter [m], release
+#: height [m], depth field [m]).
+DEFINITIONS = {
+    "one_grain": lambda d, h0, h: d,
+    "three_grains": lambda d, h0, h: 3.0 * d,
+    "1mm": lambda d, h0, h: default_edge_threshold(d),
+    "h0/100": lambda d, h0, h: 1e-2 * h0,
+    "volume_99": lambda d, h0, h: volume_edge_threshold(h),
+}
+
+
+def edge_x_d(rec, grain_diameter: float, h0: float = math.nan) -> dict:
+    """x_d of one run under each edge definition of :data:`DEFINITIONS` [m].
+
+    Parameters
+    ----------
+    rec : RunRecord or None
+    grain_diameter : float
+        [m]
+    h0 : float
+        Release height [m] (NaN: the ``h0/100`` edge is NaN).
+    """
+    out = {name: math.nan for name in DEFINITIONS}
     if rec is None or rec.status == "failed":
-        return {"one_grain": math.nan, "volume_99": math.nan}
-    one = field_metrics(rec.h, rec.x, rec.y, default_edge_threshold(grain_diameter)).x_d
-    t = volume_edge_threshold(rec.h)
-    vol = field_metrics(rec.h, rec.x, rec.y, t).x_d if math.isfinite(t) else math.nan
-    return {"one_grain": float(one), "volume_99": float(vol)}
+        return out
+    for name, depth in DEFINITIONS.items():
+        t = depth(grain_diameter, h0, rec.h)
+        if math.isfinite(t) and t > 0:
+            out[name] = float(field_metrics(rec.h, rec.x, rec.y, t).x_d)
+    return out
 
 
-def edge_study(recs, dx: float, grain_diameter: float, *, formal_order: float = 1.0,
-               coverage: float = 2.0) -> dict:
+def edge_study(recs, dx: float, grain_diameter: float, h0: float = math.nan, *,
+               formal_order: float = 1.0, coverage: float = 2.0) -> dict:
     """The grid study of x_d under each edge definition.
 
     Parameters
     ----------
     recs : sequence of RunRecord
-        The runs at dx, 2 dx, 4 dx.
+        The runs at dx, 2 dx, 4 dx (fine to coarse).
     dx : float
         The finest cell size [m].
-    grain_diameter : float
+    grain_diameter, h0 : float
         [m]
+    formal_order, coverage : float
+        As for :func:`validation.gci.grid_study`.
 
     Returns
     -------
     dict
-        ``{"one_grain": GridStudy.as_dict(), "volume_99": ...}``.
+        ``{definition: GridStudy.as_dict()}``.
     """
-    vals = [edge_x_d(r, grain_diameter) for r in recs]
+    vals = [edge_x_d(r, grain_diameter, h0) for r in recs]
     h = gcimod.three_grids(dx)
     return {name: gcimod.grid_study(*(v[name] for v in vals), *h, formal_order=formal_order,
                                     coverage=coverage).as_dict()
-            for name in ("one_grain", "volume_99")}
+            for name in DEFINITIONS}
 
 
 FINDING = """\
-x_d of the paper's release (M = 0.5 kg, theta = 10 deg, Coulomb 30 deg) [cm], grids dx, 2dx, 4dx:
+x_d under each edge definition, on ladders of 10, 5, 2.5, 1.25 and 0.625 mm (1.25 mm the
+finest from 1.5 kg up), eight releases of 0.5-2.5 kg at theta = 0-15 deg, Coulomb and
+mu(I) (tools/converged_refs.py, tools/refs_table.py; figures in docs/performance.md):
 
-=========  ===================  ========================  ==========================
-dx         one-grain edge       volume edge (99 %)        verdict of the study
-=========  ===================  ========================  ==========================
-5 mm       16.72, 16.40, 16.49  15.39, 14.75, 14.59       both diverge (p = -1.8, -2.0)
-2.5 mm     17.48, 16.72, 16.40  16.17, 15.39, 14.75       both diverge (p = -1.3, -0.3)
-1.25 mm    18.39, 17.48, 16.72  16.94, 16.17, 15.39       one-grain diverges (p = -0.3);
-                                                          volume monotone, p = 0.02
-=========  ===================  ========================  ==========================
+=============  =====================================  =====================================
+edge           order 1: change over the last halving  order 2: change over the last halving
+=============  =====================================  =====================================
+one grain      3.0-6.9 %, diverging or p < 0.3         0.0-5.7 %, p = 0.5-1.6 (small releases)
+three grains   2.2-5.5 %, p = 0.1-0.8                  0.0-0.9 %, monotone
+1 mm           0.1-5.3 %, p = 1.1-3.7                  0.1-0.5 %, monotone in all eight
+h0/100         0.5-7.9 %                               0.2-2.2 %, two of eight diverging
+volume 99 %    2.0-6.8 %, p < 0.4                      1.5-5.2 %, p = 0.35-0.9
+=============  =====================================  =====================================
 
-Neither definition converges between 20 and 1.25 mm: both grow by a near-constant
-0.8 cm per halving (observed order near 0), the volume edge sitting 1.3-1.5 cm inside the
-one-grain edge.  The volume edge is not better converged, so the one-grain edge, which is
-what a lab measures, stays the default; every x_d verdict therefore carries a safety factor
-of 3 and ``converged = false`` at these resolutions."""
+The one-grain and the 99 %-volume edges keep moving down slope by 2-7 % per halving at
+either order: the model's deposit ends in a film that thins without limit (nothing in the
+Coulomb or mu(I) law stops a layer a few grains thick), and every finer grid resolves more
+of it.  At order 2 the 1 mm edge converges in every case, so it is the default; the
+one-grain runout is still reported beside it, as it is."""
 
 
 def main(argv=None) -> int:
-    """Print the edge study of the paper's release at each cell size given (default 5mm)."""
-    import sys
+    """Print x_d of the paper's release (0.5 kg, 10 deg, Coulomb 30 deg) under each edge
+    definition at each cell size given (default 5mm 2.5mm), at ``--order`` (default 2)."""
+    import argparse
 
+    from slumplab import paper
     from slumplab.model import Coulomb, cylinder_height, paper_scene, simulate
 
-    from .cache import RunRecord, scene_key
     from .cases import Resolution, parse_resolution
-    from slumplab import paper
 
-    args = list(sys.argv[1:] if argv is None else argv) or ["5mm"]
+    ap = argparse.ArgumentParser(prog="python -m slumplab.validation.edges",
+                                 description=main.__doc__)
+    ap.add_argument("dx", nargs="*", default=["5mm", "2.5mm"])
+    ap.add_argument("--order", type=int, choices=(1, 2), default=2)
+    args = ap.parse_args(argv)
     h0 = cylinder_height(0.5, paper.BULK_DENSITY, paper.R0)
-    runs = {}
-    for text in args:
+    print("dx [mm]  " + "  ".join(f"{n:>12s}" for n in DEFINITIONS) + "   (x_d [cm])")
+    for text in args.dx:
         dx = parse_resolution(text).dx
-        recs = []
-        for f in (1, 2, 4):
-            nx, ny = Resolution("", dx * f).grid
-            sc = paper_scene(h0, math.radians(10), Coulomb(math.radians(30)), r0=paper.R0,
-                             grain_diameter=paper.GRAIN_DIAMETER, dx=dx * f, nx=nx, ny=ny)
-            key = scene_key(sc)
-            if key not in runs:
-                runs[key] = RunRecord.from_result(key, simulate(sc))
-            recs.append(runs[key])
-        st = edge_study(recs, dx, paper.GRAIN_DIAMETER)
-        for name, g in st.items():
-            print(f"dx = {dx * 1e3:g} mm  {name:<9}  x_d = " +
-                  ", ".join(f"{v * 100:.2f}" for v in g["phi"]) +
-                  f" cm (dx, 2dx, 4dx)  {g['kind']}, observed order {g['observed_order']:.2f}, "
-                  f"GCI {g['gci'] * 100:.2f} cm, u_num {g['u_num'] * 100:.2f} cm, "
-                  f"converged {g['converged']}")
+        nx, ny = Resolution("", dx).grid
+        sc = paper_scene(h0, math.radians(10), Coulomb(math.radians(30)), r0=paper.R0,
+                         grain_diameter=paper.GRAIN_DIAMETER, dx=dx, nx=nx, ny=ny,
+                         order=args.order)
+        v = edge_x_d(simulate(sc), paper.GRAIN_DIAMETER, h0)
+        print(f"{dx * 1e3:7.3f}  " + "  ".join(f"{v[n] * 100:12.2f}" for n in DEFINITIONS))
     return 0
 
 
@@ -148,4 +171,5 @@ if __name__ == "__main__":
     raise SystemExit(main())
 
 
-__all__ = ["VOLUME_FRACTION", "volume_edge_threshold", "edge_x_d", "edge_study"]
+__all__ = ["VOLUME_FRACTION", "DEFINITIONS", "FINDING", "volume_edge_threshold", "edge_x_d",
+           "edge_study"]

@@ -11,7 +11,9 @@ tier's rows come from :mod:`validation.validation_tier`, the uncertainty budgets
 
 from __future__ import annotations
 
+import math
 import time
+from dataclasses import replace
 
 from . import reproduction as repro
 from . import tolerances as tolmod
@@ -47,7 +49,8 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
                 selection: str = "default", cache_dir=None, tiers=TIERS, experiments=None,
                 progress_stream=None, quiet: bool = False,
                 uncertainty: str = unc.DEFAULT_MODE, params=None,
-                input_uncertainties: dict | None = None) -> HarnessResult:
+                input_uncertainties: dict | None = None, accuracy: float | None = None,
+                budget_s: float | None = None) -> HarnessResult:
     """Run the three tiers and gate the result.
 
     Parameters
@@ -81,10 +84,25 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
         ``{input: (u [SI], source)}`` stated for every case in place of the defaults
         (e.g. a calibration's standard errors of its friction angles [rad]); used by
         ``uncertainty="full"``.
+    accuracy : float, optional
+        Accuracy mode: halve a case's cell size (and rerun its grid study) until, for every
+        comparison of the case with a measurement, ``k u_num <= accuracy * tolerance`` (in
+        the tolerance's measure), within ``budget_s`` (see :func:`_refine_for_accuracy`);
+        the summary's ``accuracy`` entry says what was reached and what it cost.
+    budget_s : float, optional
+        Wall-time budget of the whole run in accuracy mode [s] (default 600).
     """
     if uncertainty not in unc.MODES:
         raise HarnessError(f"--uncertainty must be one of {', '.join(unc.MODES)}, "
                            f"got {uncertainty!r}")
+    if accuracy is not None:
+        if not (0 < accuracy <= 1):
+            raise HarnessError(f"--accuracy must lie in (0, 1], got {accuracy!r}")
+        if uncertainty == "none":
+            raise HarnessError("--accuracy needs the grid study: --uncertainty numerical "
+                               "or full")
+        if budget_s is not None and not budget_s > 0:
+            raise HarnessError(f"--budget must be a positive time, got {budget_s!r}")
     t0 = time.monotonic()
     if not isinstance(resolution, Resolution):
         resolution = parse_resolution(resolution)
@@ -128,20 +146,20 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
     infos = []
     meas_unc = {e: measurement_uncertainties_si(store.measurements(e)) for e in releases} \
         if cases else {}
+
+    def case_rows(c, recs):
+        return _case_rows(c, recs, uncertainty, udef, stated.get(c.experiment_id),
+                          meas_unc.get(c.experiment_id, {}), tol)
+
+    per_case = {c.case_id: case_rows(c, records) for c in cases}
+    accuracy_info = None
+    if accuracy is not None:
+        accuracy_info = _refine_for_accuracy(
+            cases, per_case, case_rows, accuracy, budget_s, t0, uncertainty, udef, jobs, cache,
+            n_jobs, scheduler, records)
+    judged = {}
     for c in cases:
-        rec = records[c.case_id]
-        formal = float(getattr(jobs[c.case_id], "order", 1) or 1)
-        budgets = unc.case_budgets(c, records, uncertainty, udef, stated.get(c.experiment_id),
-                                   formal_order=formal)
-        u_meas = unc.measurement_u(c, meas_unc.get(c.experiment_id, {}), rec)
-        crow, info = validation_rows(c, rec, tol, budgets=budgets, u_meas=u_meas,
-                                     mode=uncertainty, coverage=udef.coverage,
-                                     cost_exponent=udef.cost_exponent,
-                                     prediction=unc.prediction_summary(c, budgets, udef))
-        if uncertainty != "none":
-            info["edge_study"] = edge_study(unc.grid_records(c, records), c.resolution.dx,
-                                            c.release.grain_diameter, formal_order=formal,
-                                            coverage=udef.coverage)
+        crow, info, judged[c.case_id] = per_case[c.case_id]
         rows += crow
         infos.append(info)
     apply_gate(rows, gate_tiers, patterns, gate_inc)
@@ -154,6 +172,8 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
     for name, ids in (("numerical", num_jobs), ("input", inp_jobs)):
         n_runs[name], n_comp[name], wall[name] = _run_seconds(records, ids)
     summary["uncertainty"] = uncertainty
+    if accuracy_info is not None:
+        summary["accuracy"] = accuracy_info
     summary["uncertainty_runs"] = {**n_runs, "computed": n_comp,
                                    "total": n_runs["numerical"] + n_runs["input"]}
     summary["uncertainty_wall_s"] = {**wall, "total": wall["numerical"] + wall["input"],
@@ -171,7 +191,110 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
                 "solver_wall_s": float(sum(r.wall_time for r in computed))},
         gate=DEFAULT_GATE if gate is None else gate, tolerance_source=tol.source,
         selection=selection, store=str(store.root) if store.root else "(bundled only)",
-        uncertainty=uncertainty)
+        uncertainty=uncertainty, judged=judged)
+
+
+def _case_rows(c, records, mode, udef, stated, meas_unc, tol):
+    """The validation rows, the info and the judged run of one case from its runs (judged
+    on the grid study's finest grid when there is one)."""
+    rec = unc.judged_record(c, records, mode)
+    formal = unc.MEASURE_ORDER
+    budgets = unc.case_budgets(c, records, mode, udef, stated, formal_order=formal)
+    u_meas = unc.measurement_u(c, meas_unc, rec)
+    crow, info = validation_rows(c, rec, tol, budgets=budgets, u_meas=u_meas, mode=mode,
+                                 coverage=udef.coverage, cost_exponent=udef.cost_exponent,
+                                 prediction=unc.prediction_summary(c, budgets, udef),
+                                 judged_dx=unc.judged_dx(c, mode))
+    if mode != "none":
+        info["edge_study"] = edge_study(unc.grid_records(c, records), unc.study_dx(c)[0],
+                                        c.release.grain_diameter, c.release.h0,
+                                        formal_order=formal, coverage=udef.coverage)
+    return crow, info, rec
+
+
+#: Default wall-time budget of the accuracy mode [s].
+ACCURACY_BUDGET_S = 600.0
+#: Finest cell size the accuracy mode refines to [m] (the smallest --resolution).
+ACCURACY_FINEST_DX = 0.5e-3
+
+
+def _accuracy_ratio(rows, k: float) -> float:
+    """The largest ``k u_num / tolerance`` over a case's comparisons with a measurement
+    (inf where u_num is not estimable; 0 when the case has no such comparison)."""
+    worst = 0.0
+    for r in rows:
+        if r.verdict not in ("pass", "fail", "inconclusive") or not math.isfinite(r.tolerance):
+            continue
+        if r.kind in ("relative", "absolute") and not math.isfinite(r.measured):
+            continue
+        if r.u_num is None or not math.isfinite(r.u_num) or r.tolerance <= 0:
+            return math.inf
+        scale = abs(r.measured) if r.kind == "relative" else 1.0
+        worst = max(worst, k * r.u_num / scale / r.tolerance if scale else math.inf)
+    return worst
+
+
+def _refine_for_accuracy(cases, per_case, case_rows, accuracy, budget_s, t0, mode, udef,
+                         jobs, cache, n_jobs, scheduler, records) -> dict:
+    """Halve the cell size of each case whose numerical band is too wide, within a budget.
+
+    A case is done when ``k u_num <= accuracy * tolerance`` for each of its comparisons
+    with a measurement (:func:`_accuracy_ratio`).  Each round halves the cell size of the
+    cases not done (so their study adds one run at a quarter of the old size, the others
+    being cached), if the round's predicted time (each case's finest run times
+    ``2^cost_exponent``) fits in what is left of ``budget_s``.  ``per_case`` is updated in
+    place with the refined rows; the returned dict says, per case, the cell size reached,
+    the worst ratio and whether the target was met.
+    """
+    budget = ACCURACY_BUDGET_S if budget_s is None else float(budget_s)
+    k, q = udef.coverage, udef.cost_exponent
+    state = {c.case_id: {"case": c, "records": records, "rounds": 0} for c in cases}
+    stop = ""
+    while True:
+        todo = [st for st in state.values()
+                if _accuracy_ratio(per_case[st["case"].case_id][0], k) > accuracy]
+        if not todo:
+            break
+        todo = [st for st in todo if st["case"].resolution.dx / 2 >= ACCURACY_FINEST_DX]
+        if not todo:
+            stop = f"the finest cell size ({ACCURACY_FINEST_DX * 1e3:g} mm) reached"
+            break
+        predicted = 0.0
+        for st in todo:
+            fine = unc.judged_record(st["case"], st["records"], mode)
+            predicted += (fine.wall_time if fine is not None else 0.0) * 2.0 ** q
+        left = budget - (time.monotonic() - t0)
+        if predicted > left:
+            stop = (f"the next refinement would take about {predicted:.0f} s, more than the "
+                    f"{max(left, 0.0):.0f} s left of the budget")
+            break
+        new_jobs = {}
+        for st in todo:
+            c = st["case"]
+            res = c.resolution
+            c2 = replace(c, resolution=Resolution(f"{res.dx * 500:g}mm", res.dx / 2, res.order))
+            st["case"], st["rounds"] = c2, st["rounds"] + 1
+            mine = {c2.case_id: c2.scene(), **unc.plan_jobs([c2], mode, udef)[0]}
+            st["jobs"] = mine
+            new_jobs.update({f"{j}@refine{st['rounds']}": sc for j, sc in mine.items()})
+        done = run_scenes(new_jobs, cache, n_jobs=n_jobs, scheduler=scheduler)
+        for st in todo:
+            tag = f"@refine{st['rounds']}"
+            st["records"] = {j: done[j + tag] for j in st["jobs"]}
+            per_case[st["case"].case_id] = case_rows(st["case"], st["records"])
+        jobs.update(new_jobs)
+        records.update(done)
+    out = {}
+    for cid, st in state.items():
+        ratio = _accuracy_ratio(per_case[cid][0], k)
+        out[cid] = {"dx_m": st["case"].resolution.dx,
+                    "judged_dx_m": unc.judged_dx(st["case"], mode),
+                    "refinements": st["rounds"],
+                    "worst_ratio": ratio if math.isfinite(ratio) else None,
+                    "reached": ratio <= accuracy}
+    return {"target": accuracy, "budget_s": budget, "spent_s": time.monotonic() - t0,
+            "stopped": stop, "cases": out,
+            "rule": "k u_num <= target x tolerance for every comparison with a measurement"}
 
 
 def validate_experiment(store, exp_id: str, resolution, uncertainty: str = "full", *,

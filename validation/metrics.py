@@ -12,10 +12,14 @@ One set of conventions for everything measured here:
 
 A model field is a depth array ``h`` of shape ``(nx, ny)`` with cell-centre coordinates
 ``x`` (nx,) and ``y`` (ny,) relative to the release axis (``SimulationResult.h, .x, .y``).
-Its edge is the contour ``h = h_edge``, placed between cell centres by linear
-interpolation; the field is padded with one ring of dry cells, so a deposit touching the
-domain edge still has a closed outline (its edge is then extrapolated at most one cell
-beyond the domain — such a deposit has lost mass and its metrics are lower bounds).
+Its edge is the contour ``h = h_edge`` of the *reconstructed* depth, located inside the
+edge cell (:func:`reconstructed_depth`): each cell's depth is the linear MUSCL
+reconstruction of the solver's second-order scheme (minmod-limited slopes in x and in y,
+zero slope next to a dry cell), so a wet cell beside a dry one holds its material up to
+its face, and a thinning front crosses ``h_edge`` where its reconstructed profile does.
+The field is padded with one ring of dry cells, so a deposit touching the domain edge
+still has a closed outline (such a deposit has lost mass and its metrics are lower
+bounds).
 
 A lab record is a perimeter polygon (n, 2) and/or pin depths (n, 3: x, y, depth), in the
 same frame.  Quantities a record cannot give are NaN (never zero, never a guess).
@@ -35,10 +39,14 @@ from .numerics import interp_level
 __all__ = [
     "DepositMetrics", "field_metrics", "default_edge_threshold", "edge_sensitivity",
     "model_perimeter", "perimeter_metrics", "lab_metrics", "polygon_area", "polygon_iou",
-    "hausdorff", "profile_rmse", "front_rmse", "DEFAULT_EDGE_GRAINS",
+    "hausdorff", "profile_rmse", "front_rmse", "DEFAULT_EDGE_DEPTH", "DEFAULT_EDGE_GRAINS",
+    "reconstructed_depth",
 ]
 
-#: Default model edge, in grain diameters (see :func:`default_edge_threshold`).
+#: Default depth of a model deposit's edge [m]: the outermost contour the paper draws for
+#: its model deposits (Fig. 16, contour interval 1 mm); see :func:`default_edge_threshold`.
+DEFAULT_EDGE_DEPTH = 1e-3
+#: The default edge is never thinner than this many grain diameters [-].
 DEFAULT_EDGE_GRAINS = 1.0
 
 _NAN = float("nan")
@@ -118,6 +126,76 @@ def _padded(h, x, y):
     return hp, xp, yp
 
 
+#: Where inside a cell its reconstruction is sampled, as a fraction of the half-width: just
+#: inside both faces (so a jump at a face is located to within 1e-6 of a cell) and at the
+#: centre.
+_FACE_INSET = 1.0 - 1e-6
+
+
+def _half_slopes(h: np.ndarray, axis: int) -> np.ndarray:
+    """Half the minmod-limited depth differences along ``axis`` (0 next to a dry cell) [m]."""
+    hm = np.roll(h, 1, axis=axis)
+    hp = np.roll(h, -1, axis=axis)
+    a, b = h - hm, hp - h
+    s = np.where((a > 0) & (b > 0), np.minimum(a, b),
+                 np.where((a < 0) & (b < 0), np.maximum(a, b), 0.0))
+    s[(hm <= 0) | (h <= 0) | (hp <= 0)] = 0.0
+    # the padded ring is dry, so np.roll's wrap-around only ever meets dry cells
+    return 0.5 * s
+
+
+def reconstructed_depth(h, x, y):
+    """The depth field's piecewise-linear reconstruction, sampled three times per cell.
+
+    Each cell ``(i, j)`` holds ``h + sx (2 xi / dx) + sy (2 eta / dy)`` for offsets
+    ``(xi, eta)`` from its centre, with ``sx, sy`` half the minmod-limited differences to
+    the neighbours (the solver's MUSCL reconstruction: zero slope next to a dry cell, so a
+    front cell is flat up to its face; minmod keeps every value non-negative).  It is
+    sampled at the centre and just inside both faces along each axis, so linear
+    interpolation between the samples is the reconstruction itself inside a cell and a
+    jump at a face is placed at the face.  Only the wet part of the field (plus a dry
+    ring) is returned.
+
+    Parameters
+    ----------
+    h : array_like
+        Depth field [m], shape ``(nx, ny)``.
+    x, y : array_like
+        Cell-centre coordinates [m], uniformly spaced.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, numpy.ndarray)
+        Samples (3 n'x, 3 n'y) [m] and their coordinates along x and y [m], increasing;
+        the outermost samples are dry.  Shape (3, 3) of zeros for a dry field.
+    """
+    hp, xp, yp = _padded(h, x, y)
+    wet = hp > 0
+    if wet.any():
+        ii = np.flatnonzero(wet.any(axis=1))
+        jj = np.flatnonzero(wet.any(axis=0))
+        i0, i1 = max(ii[0] - 1, 0), min(ii[-1] + 2, hp.shape[0])
+        j0, j1 = max(jj[0] - 1, 0), min(jj[-1] + 2, hp.shape[1])
+        # keep two dry rings so that the slopes of the outer wet cells see a dry neighbour
+        hp = np.pad(hp[i0:i1, j0:j1], 1)
+        dxs, dys = _spacing(xp, yp), _spacing(yp, xp)
+        xp = np.concatenate([[xp[i0] - dxs], xp[i0:i1], [xp[i1 - 1] + dxs]])
+        yp = np.concatenate([[yp[j0] - dys], yp[j0:j1], [yp[j1 - 1] + dys]])
+    else:
+        hp, xp, yp = hp[:1, :1] * 0.0, xp[:1], yp[:1]
+    dxs = _spacing(xp, yp) if xp.size > 1 else 1.0
+    dys = _spacing(yp, xp) if yp.size > 1 else 1.0
+    t = np.array([-_FACE_INSET, 0.0, _FACE_INSET])
+    sx = _half_slopes(hp, 0)
+    sy = _half_slopes(hp, 1)
+    hs = (hp[:, None, :, None] + sx[:, None, :, None] * t[None, :, None, None]
+          + sy[:, None, :, None] * t[None, None, None, :])
+    hs = np.maximum(hs, 0.0).reshape(3 * hp.shape[0], 3 * hp.shape[1])
+    xs = (xp[:, None] + 0.5 * dxs * t[None, :]).ravel()
+    ys = (yp[:, None] + 0.5 * dys * t[None, :]).ravel()
+    return hs, xs, ys
+
+
 def _check_threshold(h_edge: float) -> float:
     h_edge = float(h_edge)
     if not (h_edge > 0 and math.isfinite(h_edge)):
@@ -159,29 +237,37 @@ def field_metrics(h, x, y, h_edge: float) -> DepositMetrics:
     Returns
     -------
     DepositMetrics
-        Extents from the contour (linear interpolation between cell centres, so sub-cell
-        positions; the same extents as the outline of :func:`model_perimeter`, all of the
-        material above ``h_edge`` counted); ``h_inf`` is the largest cell depth and its
-        position the centre of that cell.  All NaN if no cell reaches ``h_edge``.
+        Extents from the contour of the reconstructed depth (:func:`reconstructed_depth`:
+        located inside the edge cell; the same extents as the outline of
+        :func:`model_perimeter`, all of the material above ``h_edge`` counted);
+        ``h_inf`` is the largest cell depth and its position the centre of that cell.
+        All NaN if the reconstruction nowhere reaches ``h_edge``.
     """
     h_edge = _check_threshold(h_edge)
     hp, xp, yp = _padded(h, x, y)
-    if not (hp >= h_edge).any():
+    hs, xs, ys = reconstructed_depth(h, x, y)
+    if not (hs >= h_edge).any():
         return DepositMetrics(edge_threshold=h_edge)
-    x_lo, x_hi = _axis_extent(hp, xp, h_edge)
-    y_lo, y_hi = _axis_extent(hp.T, yp, h_edge)
+    x_lo, x_hi = _axis_extent(hs, xs, h_edge)
+    y_lo, y_hi = _axis_extent(hs.T, ys, h_edge)
     i, j = np.unravel_index(int(np.argmax(hp)), hp.shape)
     return _extent_metrics(x_hi, x_lo, y_lo, y_hi, hp[i, j], xp[i], yp[j], h_edge)
 
 
 def default_edge_threshold(grain_diameter: float) -> float:
-    """Default depth of a model deposit's edge: one grain diameter [m].
+    """Default depth of a model deposit's edge: 1 mm, or one grain if grains are larger [m].
 
-    A lab observer (or a digitised photograph) puts the edge of a deposit where grains
-    are, i.e. where the layer is about one grain thick; a model layer thinner than one
-    grain is a continuum artefact of the thin tails, and a threshold relative to ``h0``
-    (1e-3 h0 against 1e-2 h0) can move the runout by a third at A = 4.3.  The default is
-    therefore tied to the grain, ``DEFAULT_EDGE_GRAINS = 1`` diameter; pass another threshold to
+    The model's deposit ends in a film that thins without limit: with Coulomb or mu(I)
+    friction nothing stops a layer a few grains thick, and each finer grid resolves more
+    of it, so a contour at one grain diameter (0.1 mm for the paper's beads) moves down
+    slope by about a cell per halving of the grid, at either order, and never converges
+    on the grids the suite can run.  The 1 mm contour of the second-order scheme converges
+    (to within about 1 % between 2.5 and 0.625 mm) and is the outermost contour the paper
+    itself draws for its model deposits (Fig. 16, contour interval 1 mm).  For the paper's
+    100 um beads it is 10 grains, for the 400 um beads 2.5 grains: a layer a lab observer
+    sees as deposit.  The thinner film beyond it is where the depth-averaged model, which
+    lacks the static depth ``h_stop`` of a real granular layer, stops being a prediction
+    (docs/architecture.md, "The deposit edge").  Pass another threshold to
     :func:`field_metrics` to change it, and use :func:`edge_sensitivity` to show how each
     metric moves with it.
 
@@ -193,12 +279,12 @@ def default_edge_threshold(grain_diameter: float) -> float:
     Returns
     -------
     float
-        Edge threshold [m].
+        ``max(DEFAULT_EDGE_DEPTH, DEFAULT_EDGE_GRAINS * d)`` [m].
     """
     d = float(grain_diameter)
     if not (d > 0 and math.isfinite(d)):
         raise ValueError(f"grain diameter must be a positive length in metres, got {grain_diameter!r}")
-    return DEFAULT_EDGE_GRAINS * d
+    return max(DEFAULT_EDGE_DEPTH, DEFAULT_EDGE_GRAINS * d)
 
 
 def edge_sensitivity(h, x, y, thresholds) -> list[DepositMetrics]:
@@ -255,16 +341,17 @@ def model_perimeter(h, x, y, h_edge: float) -> np.ndarray:
     -------
     numpy.ndarray
         Closed polygon (n, 2) of (x, y) [m] (first vertex repeated last), the contour of
-        largest enclosed area, from contourpy's marching squares (linear interpolation
-        between cell centres).  Shape (0, 2) if no cell reaches ``h_edge``.
+        largest enclosed area, from contourpy's marching squares on the reconstructed
+        depth (:func:`reconstructed_depth`), so the outline lies inside the edge cells.
+        Shape (0, 2) if the reconstruction nowhere reaches ``h_edge``.
     """
     import contourpy
 
     h_edge = _check_threshold(h_edge)
-    hp, xp, yp = _padded(h, x, y)
-    if not (hp >= h_edge).any():
+    hs, xs, ys = reconstructed_depth(h, x, y)
+    if not (hs >= h_edge).any():
         return np.zeros((0, 2))
-    gen = contourpy.contour_generator(x=xp, y=yp, z=hp.T, line_type="Separate")
+    gen = contourpy.contour_generator(x=xs, y=ys, z=hs.T, line_type="Separate")
     lines = gen.lines(h_edge)
     best = None
     best_area = -1.0

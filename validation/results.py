@@ -36,6 +36,7 @@ class HarnessResult:
     selection: str = "default"
     store: str = ""
     uncertainty: str = "none"
+    judged: dict = field(default_factory=dict, repr=False)  # case_id -> the RunRecord judged
 
     @property
     def exit_code(self) -> int:
@@ -47,7 +48,7 @@ class HarnessResult:
         return {
             "summary": self.summary, "exit_code": self.exit_code,
             "resolution": {"name": self.resolution.name, "dx_m": self.resolution.dx,
-                           "grid": list(self.resolution.grid),
+                           "order": self.resolution.order, "grid": list(self.resolution.grid),
                            "description": self.resolution.describe()},
             "gate": self.gate, "tolerances": self.tolerance_source, "selection": self.selection,
             "store": self.store, "cache": self.cache, "timing": self.timing,

@@ -115,7 +115,13 @@ def make_row(tier, case_id, experiment_id, friction, params, metric, predicted, 
     v = decide(t.kind, err, value, u, coverage)
     if budget is not None and budget.notes:
         reason = "; ".join(budget.notes) + " | " + reason
-    if v == "inconclusive":
+    if budget is not None and budget.not_estimable and math.isfinite(err):
+        v = "inconclusive"
+        reason = (f"numerical uncertainty not estimable at {dx * 1e3:.3g} mm "
+                  f"({budget.not_estimable}): the grid error of this answer is unknown, so "
+                  "no verdict; a finer --resolution may bring it into the asymptotic range"
+                  " | " + reason)
+    elif v == "inconclusive":
         reason = explain(budget, metric=metric, kind=t.kind, error=err, tolerance=value,
                          k=coverage, scale=measured if t.kind == "relative" else 1.0,
                          unit=unit, dx=dx, cost_exponent=cost_exponent) + " | " + reason

@@ -20,7 +20,7 @@ from slumplab.labdata.safetoml import TOMLError, load_toml
 from slumplab.labdata.units import parse_quantity
 from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, Scene, cylinder_height,
                             paper_scene)
-from slumplab.model.scene import MAX_DEPTH, MEMORY_LIMIT_BYTES
+from slumplab.model.scene import MAX_DEPTH, MEMORY_LIMIT_BYTES, ORDERS
 
 from .units import si as _si
 
@@ -42,6 +42,7 @@ PAPER_DEFAULTS = {
     "release_x": f"{paper.RELEASE_X:g} m",
     "t_max": "30 s",
     "cfl": 0.45,
+    "order": 1,
 }
 
 #: option -> (dimensionality pint checks, SI unit, an example unit for hints)
@@ -55,12 +56,12 @@ _QUANTITIES = {
     "t_max": ("[time]", "s", "s"), "max_memory": ("byte", "B", "GiB"),
 }
 #: options that are bare numbers (integers for the grid)
-_NUMBERS = {"nx": True, "ny": True, "cfl": False, "i0": False}
+_NUMBERS = {"nx": True, "ny": True, "cfl": False, "i0": False, "order": True}
 FRICTIONS = ("coulomb", "mui", "none")
 
 #: options that describe the grid and the run, not the release (their defaults are not
 #: reported as "filled from the paper" by :attr:`SceneRequest.release_defaults_used`)
-_NUMERICAL = ("dx", "nx", "ny", "t_max", "cfl")
+_NUMERICAL = ("dx", "nx", "ny", "t_max", "cfl", "order")
 
 
 class SceneInputError(ValueError):
@@ -230,7 +231,8 @@ class SceneRequest:
 
     @property
     def release_defaults_used(self) -> dict:
-        """:attr:`defaults_used` without the grid and run settings (dx, nx, ny, t_max, cfl)."""
+        """:attr:`defaults_used` without the grid and run settings (dx, nx, ny, t_max, cfl,
+        order)."""
         return {k: v for k, v in self.defaults_used.items() if k not in _NUMERICAL}
 
     def friction(self):
@@ -286,6 +288,11 @@ class SceneRequest:
         cfl = _number("cfl", o["cfl"], cli=cli)
         if not 0 < cfl <= CFL_LIMIT:
             raise SceneInputError(f"{flag('cfl', cli)} must lie in (0, {CFL_LIMIT}], got {cfl!r}")
+        order = _number("order", o["order"], cli=cli)
+        if order not in ORDERS:
+            raise SceneInputError(f"{flag('order', cli)} must be one of "
+                                  f"{', '.join(map(str, ORDERS))}, got {o['order']!r}")
+        scene_fields.setdefault("order", int(order))
         try:
             return paper_scene(
                 h0, slope, friction, r0=r0,

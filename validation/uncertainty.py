@@ -3,8 +3,9 @@
 Modes (``slumplab validate --uncertainty``):
 
 * ``none``: no extra runs; a row's band holds only what the measurement states;
-* ``numerical``: the three-grid study of :mod:`validation.gci` (2 extra runs per case, at
-  2 dx and 4 dx, about 14 % more run time);
+* ``numerical``: the three-grid study of :mod:`validation.gci`, refining from the chosen
+  resolution: 2 extra runs per case, at dx/2 and 2 dx; the verdict judges the dx/2 answer,
+  whose band the study gives (a dx/2 run costs about 8 dx runs at order 2);
 * ``full``: also the central differences of :mod:`validation.sensitivity` (one run pair per
   uncertain input: 6 pairs for Coulomb, 9 for mu(I)).
 
@@ -45,6 +46,8 @@ PREDICTED = ("x_d", "x_up", "y_inf", "aspect_ratio", "h_inf")
 AGREEMENT = ("perimeter_iou", "hausdorff", "pin_rmse", "front_rmse")
 #: The refinement ratio of the grid study.
 RATIO = 2.0
+#: Formal order of the deposit measures in the grid study (:data:`validation.gci.MEASURE_ORDER`).
+MEASURE_ORDER = gcimod.MEASURE_ORDER
 
 
 # --------------------------------------------------------------------------- metrics of a run
@@ -128,11 +131,34 @@ def input_specs(case, defaults, stated: dict | None = None) -> dict:
 
 
 # --------------------------------------------------------------------------- the plan
-def grid_cases(case) -> list:
-    """The case at 2 dx and 4 dx (the coarse grids of the study)."""
+#: Cell sizes of the grid study relative to the chosen one, fine to coarse: the verdict
+#: judges the finest.
+STUDY_FACTORS = (1.0 / RATIO, 1.0, RATIO)
+
+
+def _at(case, factor: float):
+    """The case on the grid ``factor * dx`` (the case itself for factor 1)."""
+    if factor == 1.0:
+        return case
     dx = case.resolution.dx
-    return [replace(case, resolution=Resolution(f"{case.resolution.name}x{int(RATIO ** i)}",
-                                                dx * RATIO ** i)) for i in (1, 2)]
+    name = (f"{case.resolution.name}/{int(round(1 / factor))}" if factor < 1 else
+            f"{case.resolution.name}x{int(round(factor))}")
+    return replace(case, resolution=Resolution(name, dx * factor, case.resolution.order))
+
+
+def grid_cases(case) -> list:
+    """The case on the study's other grids: dx/2 (fine) and 2 dx (coarse)."""
+    return [_at(case, f) for f in STUDY_FACTORS if f != 1.0]
+
+
+def study_dx(case) -> tuple[float, float, float]:
+    """The study's cell sizes, fine to coarse: (dx/2, dx, 2 dx) [m]."""
+    return tuple(case.resolution.dx * f for f in STUDY_FACTORS)
+
+
+def judged_dx(case, mode: str) -> float:
+    """The cell size whose answer a verdict judges: dx/2 with a grid study, else dx [m]."""
+    return case.resolution.dx * (STUDY_FACTORS[0] if mode != "none" else 1.0)
 
 
 def plan_jobs(cases, mode: str, defaults, stated_by_exp: dict | None = None):
@@ -165,14 +191,25 @@ def _grid_id(case, g) -> str:
 
 
 def grid_records(case, records: dict) -> list:
-    """The case's runs at dx, 2 dx and 4 dx (None where missing)."""
-    return [records.get(case.case_id)] + [records.get(_grid_id(case, g))
-                                          for g in grid_cases(case)]
+    """The case's runs at dx/2, dx and 2 dx, fine to coarse (None where missing)."""
+    return [records.get(case.case_id) if f == 1.0 else records.get(_grid_id(case, _at(case, f)))
+            for f in STUDY_FACTORS]
+
+
+def judged_record(case, records: dict, mode: str):
+    """The run whose answer the verdict judges: the study's finest, or the case's own."""
+    if mode == "none":
+        return records.get(case.case_id)
+    return grid_records(case, records)[0]
 
 
 def case_budgets(case, records: dict, mode: str, defaults, stated: dict | None = None,
                  formal_order: float = 1.0) -> dict:
     """Per metric: the prediction's numerical and input uncertainty.
+
+    The numerical term is the grid study of the answers at dx/2, dx and 2 dx, and belongs
+    to the dx/2 answer (the one a verdict judges); the input terms are sensitivities at
+    dx.
 
     Returns
     -------
@@ -185,16 +222,18 @@ def case_budgets(case, records: dict, mode: str, defaults, stated: dict | None =
     out = {m: Budget(formal_order=formal_order) for m in base}
     if mode == "none":
         return out
-    coarse = [case_values(g, records.get(_grid_id(case, g))) for g in grid_cases(case)]
-    h = gcimod.three_grids(case.resolution.dx, RATIO)
+    vals = [case_values(case, r) for r in grid_records(case, records)]
+    h = study_dx(case)
     for m, b in out.items():
-        if not math.isfinite(base[m]):
+        if not math.isfinite(vals[0][m]):
             continue
-        g = gcimod.grid_study(base[m], coarse[0][m], coarse[1][m], *h,
+        g = gcimod.grid_study(vals[0][m], vals[1][m], vals[2][m], *h,
                               formal_order=formal_order, coverage=k)
-        b.u_num = g.u_num if math.isfinite(g.u_num) else None
+        b.u_num = g.u_num if g.estimable else None
         b.observed_order, b.converged, b.gci = g.observed_order, g.converged, g.gci
         b.grid = g
+        if not g.estimable:
+            b.not_estimable = g.note
     if mode != "full":
         return out
     specs = input_specs(case, defaults, stated)
@@ -228,8 +267,10 @@ def prediction_summary(case, budgets: dict, defaults) -> dict:
         value = g.phi[0] if g is not None else math.nan
         u_model = combine(b.u_num, b.u_input)
         stmt = ""
-        if u_model is not None and math.isfinite(value):
-            dxmm = case.resolution.dx * 1e3
+        dxmm = (g.h[0] if g is not None else case.resolution.dx) * 1e3
+        if b.not_estimable and math.isfinite(value):
+            stmt = f"{m} at {dxmm:g} mm: numerical uncertainty not estimable ({b.not_estimable})"
+        elif u_model is not None and math.isfinite(value):
             if m in ("x_d", "x_up", "y_inf", "hausdorff", "front_rmse"):
                 stmt = f"{m} = {value * 100:.1f} +- {k * u_model * 100:.1f} cm at {dxmm:g} mm"
             elif m in ("h_inf", "pin_rmse"):
@@ -240,6 +281,7 @@ def prediction_summary(case, budgets: dict, defaults) -> dict:
                   "k": k, "observed_order": b.observed_order, "converged": b.converged,
                   "grid": g.as_dict() if g is not None else None, "inputs": b.inputs,
                   "defaults_used": sorted(n for n, d in b.inputs.items() if d.get("default")),
+                  "not_estimable": b.not_estimable, "judged_dx": dxmm * 1e-3,
                   "statement": stmt}
     return out
 
@@ -340,6 +382,7 @@ def _rmse_u(res: np.ndarray, u: np.ndarray) -> float | None:
     return float(math.sqrt(float(np.sum((res * u) ** 2))) / (n * rmse))
 
 
-__all__ = ["MODES", "DEFAULT_MODE", "PREDICTED", "AGREEMENT", "RATIO", "case_values",
-           "input_specs", "grid_cases", "grid_records", "plan_jobs", "case_budgets", "prediction_summary",
-           "measurement_u"]
+__all__ = ["MODES", "DEFAULT_MODE", "PREDICTED", "AGREEMENT", "RATIO", "MEASURE_ORDER",
+           "STUDY_FACTORS",
+           "case_values", "input_specs", "grid_cases", "study_dx", "judged_dx", "grid_records",
+           "judged_record", "plan_jobs", "case_budgets", "prediction_summary", "measurement_u"]

@@ -42,6 +42,20 @@ def si(q, unit: str) -> float:
     return float(q.m_as(unit))
 
 
+def _parse_positive(text: str, unit: str, what: str, example: str) -> float:
+    """A positive, finite quantity of ``unit``'s dimension from user input, in ``unit``."""
+    try:
+        q = parse_quantity(text)
+    except ValueError as exc:
+        raise UnitInputError(str(exc)) from None
+    if q.dimensionality != ureg(unit).dimensionality:
+        raise UnitInputError(f"{text!r} is not {what} (give e.g. '{example}')")
+    value = float(q.m_as(unit))
+    if not (value > 0 and math.isfinite(value)):
+        raise UnitInputError(f"{text!r}: {what} must be positive")
+    return value
+
+
 def parse_length(text: str) -> float:
     """Parse a length such as ``"5mm"`` or ``"0.01 m"`` from user input [m].
 
@@ -50,16 +64,18 @@ def parse_length(text: str) -> float:
     UnitInputError
         When the text is not a number with a length unit, or not positive.
     """
-    try:
-        q = parse_quantity(text)
-    except ValueError as exc:
-        raise UnitInputError(str(exc)) from None
-    if q.dimensionality != ureg.metre.dimensionality:
-        raise UnitInputError(f"{text!r} is not a length (give e.g. '5 mm')")
-    value = float(q.m_as("m"))
-    if not (value > 0 and math.isfinite(value)):
-        raise UnitInputError(f"{text!r}: a length must be positive")
-    return value
+    return _parse_positive(text, "m", "a length", "5 mm")
+
+
+def parse_time(text: str) -> float:
+    """Parse a duration such as ``"120s"`` or ``"10 min"`` from user input [s].
+
+    Raises
+    ------
+    UnitInputError
+        When the text is not a number with a time unit, or not positive.
+    """
+    return _parse_positive(text, "s", "a time", "120 s")
 
 
 def parse_angle(text: str) -> float:
@@ -319,7 +335,7 @@ def claims_si(frame: pd.DataFrame) -> list[dict]:
     return out
 
 
-__all__ = ["UnitInputError", "si", "parse_length", "parse_angle", "ReleaseSI", "release_si",
+__all__ = ["UnitInputError", "si", "parse_length", "parse_time", "parse_angle", "ReleaseSI", "release_si",
            "perimeter_si", "profile_si", "front_si", "measurements_si", "friction_rows_si",
            "measurement_uncertainties_si", "stated_input_uncertainties",
            "claims_si"]

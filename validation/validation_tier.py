@@ -29,7 +29,7 @@ def _budget(budgets, u_meas, metric, measured_kind_present: bool, mode: str):
     b = (budgets or {}).get(metric)
     b = Budget() if b is None else Budget(b.u_num, b.u_input, None, b.observed_order,
                                           b.converged, b.formal_order, b.gci, b.inputs,
-                                          list(b.notes), b.grid)
+                                          list(b.notes), b.grid, b.not_estimable)
     if mode == "none":
         b.notes.append("model uncertainty not computed (--uncertainty none)")
     elif mode == "numerical":
@@ -45,14 +45,17 @@ def _budget(budgets, u_meas, metric, measured_kind_present: bool, mode: str):
 
 def validation_rows(case, rec, tol=None, *, budgets: dict | None = None, u_meas: dict | None = None,
                     mode: str = "none", coverage: float = 2.0, cost_exponent: float = 3.0,
-                    prediction: dict | None = None) -> tuple[list[Row], dict]:
+                    prediction: dict | None = None,
+                    judged_dx: float | None = None) -> tuple[list[Row], dict]:
     """Rows of one validation case, and its model/lab metrics (for figures and tables).
 
     Parameters
     ----------
     case : validation.cases.Case
     rec : validation.cache.RunRecord or slumplab.model.SimulationResult
-        The case's run (a result of ``simulate(case.scene())`` is taken as it is).
+        The run whose answer is judged: the case's own, or the grid study's finest
+        (:func:`validation.uncertainty.judged_record`); a result of ``simulate(...)`` is
+        taken as it is.
     tol : validation.tolerances.Tolerances, optional
         Default: the bundled tolerances.
     budgets : dict of str to Budget, optional
@@ -64,6 +67,8 @@ def validation_rows(case, rec, tol=None, *, budgets: dict | None = None, u_meas:
         k of the verdict; q of the cost law ``time ~ dx^-q``.
     prediction : dict, optional
         Stored in the case info as ``uncertainty`` (the prediction's budget per metric).
+    judged_dx : float, optional
+        Cell size of ``rec`` [m] (default: the case's).
     """
     if not isinstance(rec, RunRecord):
         rec = RunRecord.from_result(scene_key(rec.scene), rec)
@@ -83,7 +88,8 @@ def validation_rows(case, rec, tol=None, *, budgets: dict | None = None, u_meas:
     lab = lab_metrics(meas.get("perimeter"), meas.get("profile")) if meas else lab_metrics()
     rows = []
 
-    uopts = dict(coverage=coverage, dx=case.resolution.dx, cost_exponent=cost_exponent)
+    judged_dx = case.resolution.dx if judged_dx is None else judged_dx
+    uopts = dict(coverage=coverage, dx=judged_dx, cost_exponent=cost_exponent)
 
     def add(metric, predicted, measured, unit, missing_reason, kind_present=True):
         if failed:
@@ -147,7 +153,8 @@ def validation_rows(case, rec, tol=None, *, budgets: dict | None = None, u_meas:
             "edge_contact": rec.edge_contact, "cached": rec.cached, "wall_time": rec.wall_time,
             "edge_threshold": thr,
             "model": mm.as_dict() if mm else None, "lab": lab.as_dict(),
-            "resolution_dx": case.resolution.dx, "uncertainty_mode": mode,
+            "resolution_dx": case.resolution.dx, "judged_dx": judged_dx,
+            "order": case.resolution.order, "uncertainty_mode": mode,
             "uncertainty": prediction or {}}
     if not failed:
         thresholds = [g * rel.grain_diameter for g in EDGE_GRAINS] + [f * rel.h0 for f in EDGE_H0]

@@ -101,6 +101,9 @@ class Budget:
         What was not stated and so ignored.
     grid : validation.gci.GridStudy or None
         The three-grid study behind ``u_num``.
+    not_estimable : str or None
+        Why the grid study gives no numerical uncertainty (a diverging or too slowly
+        converging answer); such a comparison is never conclusive.
     """
 
     u_num: float | None = None
@@ -113,6 +116,7 @@ class Budget:
     inputs: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
     grid: object = None
+    not_estimable: str | None = None
 
     @property
     def u_val(self) -> float | None:
@@ -171,15 +175,16 @@ def explain(budget: Budget, *, metric: str, kind: str, error: float, tolerance: 
         The divisor turning the metric's unit into the error measure (``|D|`` for a relative
         tolerance, 1 otherwise).
     dx : float
-        The chosen cell size [m].
+        The cell size whose answer is judged [m] (the grid study's finest).
     cost_exponent : float
         ``q`` of the cost law ``time ~ dx^-q``.
 
     Returns
     -------
     str
-        e.g. ``"numerical 14 % of x_d at 5 mm dominates: --resolution 2.5mm would bring it to
-        about 9 %; conclusive at about 1.6mm (about 30x the run time)"``.
+        e.g. ``"numerical 14 % of x_d at 2.5mm dominates: judging at 1.25mm (--resolution
+        2.5mm, whose study refines to 1.25mm) would bring it to about 4 %; conclusive at
+        about 1.6mm (about 4x the run time)"``.
     """
     dom = budget.dominant()
     s = abs(scale) if kind == "relative" and scale else 1.0
@@ -198,7 +203,8 @@ def explain(budget: Budget, *, metric: str, kind: str, error: float, tolerance: 
             budget.observed_order) else budget.formal_order
         half = dx / 2
         u_half = gci_at(half, u_dom, dx, p)
-        txt = f"{head}: --resolution {_fmt_len(half)} would bring it to about {show(k * u_half)}"
+        txt = (f"{head}: judging at {_fmt_len(half)} (--resolution {_fmt_len(dx)}, whose "
+               f"study refines to {_fmt_len(half)}) would bring it to about {show(k * u_half)}")
         if rest >= need:
             return txt + (f"; the other terms alone (k u = {show(k * rest)}) already exceed the "
                           "margin, so a finer grid cannot settle it")

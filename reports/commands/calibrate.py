@@ -20,7 +20,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
-from .options import add_cache_options, cache_dir
+from .options import add_cache_options, add_order_option, cache_dir
 
 FRICTION_CHOICES = {"coulomb": ("coulomb",), "mui": ("mu_i",), "both": ("coulomb", "mu_i")}
 
@@ -41,6 +41,7 @@ def register(subparsers) -> None:
                           "material=ballotini-100 or slope='10 deg'")
     p.add_argument("--friction", choices=tuple(FRICTION_CHOICES), default="both",
                    help="law(s) to fit (default both)")
+    add_order_option(p, 2, "the calibration runs")
     p.add_argument("--resolution", metavar="R", default="standard",
                    help="quick (10 mm), standard (5 mm, default), paper (2.5 mm) or a cell "
                         "size with its unit; the fitted angles carry the grid's bias")
@@ -65,9 +66,13 @@ def register(subparsers) -> None:
     p.add_argument("--per-experiment", action="store_true",
                    help="with several experiments, also fit each alone and list the fits "
                         "side by side (a trend with the slope shows)")
-    p.add_argument("--grid-check", action="store_true",
-                   help="also refit at half the cell size and report how far the angles move "
-                        "(the intervals do not include the grid's bias)")
+    grid = p.add_mutually_exclusive_group()
+    grid.add_argument("--grid-check", action="store_true",
+                      help="refit at half the cell size and include the shift of the angles "
+                           "in their 95 %% intervals (the default)")
+    grid.add_argument("--single-grid", action="store_true",
+                      help="fit on the --resolution grid only: faster, but the intervals "
+                           "then cover measurement noise only, not the grid's bias")
     add_cache_options(p)
     p.add_argument("--leave-one-out", action="store_true",
                    help="with two or more experiments: fit on all but one and validate the "
@@ -162,7 +167,7 @@ def run(args) -> int:
     from slumplab.validation.units import UnitInputError
 
     try:
-        resolution = parse_resolution(args.resolution)
+        resolution = parse_resolution(args.resolution, args.order)
     except UnitInputError as exc:
         raise UsageError(f"--resolution: {exc}") from None
     laws = FRICTION_CHOICES[args.friction]
@@ -188,7 +193,7 @@ def run(args) -> int:
         cache = cache_dir(args)
         result = calibrate(store, ids, laws, resolution=resolution, cache_dir=cache,
                            user_bounds=bounds, progress=_progress(args.quiet),
-                           check_grid=args.grid_check, per_experiment=args.per_experiment,
+                           check_grid=not args.single_grid, per_experiment=args.per_experiment,
                            leave_one_out=args.leave_one_out,
                            loo_uncertainty=args.uncertainty or "numerical", free=free,
                            method=args.method, bayes=bayes)
@@ -235,17 +240,26 @@ def _fmt_par(name, value, ci) -> str:
 
 def summary_text(result: dict) -> str:
     """A few lines per law: the fit, its interval, the Table II winner, runs and time."""
+    res = result["resolution"]
     lines = [f"calibrated on {', '.join(result['experiments'])} at "
-             f"{result['resolution']['name']} (dx = {result['resolution']['dx_m'] * 1e3:g} mm)"]
+             f"{res['name']} (dx = {res['dx_m'] * 1e3:g} mm, order {res.get('order', 1)}"
+             + (f", refitted at {res['dx_m'] * 500:g} mm)" if res.get("two_grids") else ")")]
     for law in ("coulomb", "mu_i"):
         r = result.get(law)
         if not r:
             continue
         pars = ", ".join(_fmt_par(n, v, r["ci95"][n]) for n, v in r["parameters"].items())
+        ob = r["objective"]
         lines.append(f"  {law}: {pars}; Table II best {r['table2_best']}; chi2 "
-                     f"{r['objective']['chi2']:.4g} over {r['objective']['n_residuals']} "
-                     f"residuals; {r['runs']} runs ({r['runs_computed']} computed), "
-                     f"{r['wall_time_s']:.1f} s; converged {r['converged']}")
+                     f"{ob['chi2']:.4g} over {ob['n_residuals']} residuals (reduced chi2 "
+                     f"{ob['reduced_chi2']:.3g}); {r['runs']} runs ({r['runs_computed']} "
+                     f"computed), {r['wall_time_s']:.1f} s; converged {r['converged']}")
+        if r.get("grid_term"):
+            lines.append("    interval = profile at dx combined with the grid term: " + ", ".join(
+                f"{n} fit at dx {r['parameters_at_dx'][n]:.2f} deg "
+                f"{_fmt_ci(r['ci95_profile'][n])}, shift at dx/2 "
+                f"{r['grid_check']['shift'][n]:+.2f}, grid term {r['grid_term'][n]:.2f} deg"
+                for n in r["parameters"] if n != "i0"))
         for n, ok in r["identifiable"].items():
             if not ok:
                 lines.append(f"    {n}: not identifiable from these data ({r['ci95_kind'][n]})")
@@ -258,10 +272,7 @@ def summary_text(result: dict) -> str:
                          f"{b['runs']} runs, {b['wall_time_s']:.1f} s, acceptance "
                          f"{b['acceptance']:.2f}): " + ", ".join(
                              _fmt_par(n, v, b["ci95"][n]) for n, v in b["median"].items()))
-        g = r.get("grid_check")
-        if g:
-            lines.append("    grid check at " + g["resolution"]["name"] + ": " + ", ".join(
-                f"{n} {v:.2f} deg ({g['shift'][n]:+.2f})" for n, v in g["parameters"].items()))
+
         for m in r["messages"]:
             lines.append(f"    note: {m}")
     for p in result.get("predictions") or []:

@@ -20,7 +20,7 @@ from slumplab.reports.cli import UsageError
 
 #: CLI option -> SceneRequest key.
 _OPTIONS = ("mass", "h0", "r0", "bulk_density", "slope", "friction", "delta", "delta_s",
-            "delta_2", "i0", "grain", "dx", "nx", "ny", "release_x", "t_max", "cfl")
+            "delta_2", "i0", "grain", "dx", "nx", "ny", "release_x", "t_max", "cfl", "order")
 
 
 def register(sub) -> None:
@@ -49,7 +49,12 @@ def register(sub) -> None:
     p.add_argument("--release-x", dest="release_x", help="column axis from the up-slope edge (0.5m)")
     p.add_argument("--t-max", dest="t_max", help="time limit (default 30s)")
     p.add_argument("--cfl", type=float, help="Courant number (default 0.45, at most 0.5)")
-    p.add_argument("--edge", help="depth that marks the deposit edge (default: one grain)")
+    p.add_argument("--order", type=int, choices=(1, 2),
+                   help="spatial order: 1, the paper's first-order Godunov scheme (default, "
+                        "as the paper ran it), or 2, MUSCL (minmod slopes, Heun's method), "
+                        "the order 'slumplab validate' and 'calibrate' use")
+    p.add_argument("--edge", help="depth that marks the deposit edge (default 1 mm, the "
+                                  "paper's outermost model contour, or one grain if larger)")
     p.add_argument("--max-memory", dest="max_memory",
                    help="refuse a grid whose initial arrays need more than this (default 4GiB)")
     p.add_argument("--out", help="folder for the final deposit (deposit.nc, NetCDF) and a "

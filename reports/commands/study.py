@@ -32,9 +32,10 @@ def register(subparsers) -> None:
         "cost", help="error against wall time over grid spacings and scheme options",
         description="Run exact-solution cases (Ritter, Mangeney 2000) and the paper's releases "
                     "(M = 0.5, 2.5 kg at 0, 10, 15 deg, Coulomb 30 and mu(I) 24/30) at grid "
-                    "spacings 10, 5, 2.5, 1.25 mm with every scheme option; report errors, "
+                    "spacings 10, 5, 2.5, 1.25 mm with every scheme option, each release also "
+                    "once at a finer reference grid (order 2); report errors against it, "
                     "observed orders, cost laws, the Pareto front, the cheapest setting per "
-                    "tolerance and the cost of each effect.")
+                    "tolerance and per accuracy (1, 2, 5 %%) and the cost of each effect.")
     c.add_argument("--finest", metavar="DX", default="1.25mm",
                    help="finest grid spacing with its unit (default 1.25mm; 2.5mm for a quicker run)")
     c.add_argument("--coarsest", metavar="DX", default="10mm",
@@ -45,9 +46,15 @@ def register(subparsers) -> None:
     c.add_argument("--schemes", metavar="OPTS",
                    help="comma-separated scheme options, e.g. hllc-o1,hll-o1 (default: every "
                         "scheme x order the solver offers)")
+    c.add_argument("--order", type=int, choices=(1, 2),
+                   help="run only the scheme options of this spatial order (default both)")
+    c.add_argument("--reference", metavar="DX",
+                   help="cell size of the paper releases' reference runs (HLLC, order 2; "
+                        "default half the finest spacing)")
     c.add_argument("--tolerance", metavar="METRIC=VALUE", action="append", default=[],
                    help="relative tolerance for the cheapest setting, repeatable (defaults: "
-                        "x_d, h_inf, aspect_ratio 0.02; l1_depth 0.01; front 0.05)")
+                        "x_d, x_up, y_inf, h_inf, aspect_ratio 0.02; l1_depth 0.01; "
+                        "front 0.05)")
     c.add_argument("--no-effects", action="store_true", help="skip the effect-cost table")
     c.add_argument("--effect-rounds", type=int, default=3, metavar="N",
                    help="rounds of the effect timing (fastest kept; default 3)")
@@ -70,6 +77,9 @@ def register(subparsers) -> None:
                                                     "for the random releases)")
     s.add_argument("--random", type=int, metavar="N", help="number of random releases")
     s.add_argument("--threads", type=int, default=1, metavar="N", help="numba threads (default 1)")
+    s.add_argument("--order", type=int, choices=(1, 2),
+                   help="run only the scheme options of this spatial order (default: the "
+                        "preset's, order 1 for --quick, both for the full study)")
     s.add_argument("--json", action="store_true", help="print rows and all_clean as JSON")
     s.add_argument("--out", metavar="DIR", help="write CSV, JSON and Markdown here")
     s.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -176,12 +186,24 @@ def run_cost(args) -> int:
                    if args.schemes else None)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if args.order is not None:
+        schemes = [(s, o) for s, o in (schemes or C.scheme_options()) if o == args.order]
     if schemes is not None and not schemes:
-        raise UsageError("--schemes names no scheme option")
+        raise UsageError("--schemes and --order leave no scheme option")
+    ref_dx = None
+    if args.reference:
+        from slumplab.validation.units import UnitInputError, parse_length
+        try:
+            ref_dx = parse_length(args.reference)
+        except UnitInputError as exc:
+            raise UsageError(f"--reference: {exc}") from None
+        if not (0 < ref_dx < min(spacings)):
+            raise UsageError("--reference must be finer than the finest spacing")
     tol = _tolerances(args.tolerance)
     study = C.run_cost_study(cases, spacings=spacings, schemes=schemes, tolerances=tol,
                              effects=not args.no_effects, effect_rounds=args.effect_rounds,
-                             threads=args.threads, progress=_progress(args))
+                             threads=args.threads, progress=_progress(args),
+                             reference_dx=ref_dx)
     d = _jsonable(study.as_dict())
     if args.out:
         _write_cost(Path(args.out), d)
@@ -224,6 +246,12 @@ def _print_cost(d: dict) -> None:
                    (v["setting"] or {}).get("wall_time_s"), (v["setting"] or {}).get("error"),
                    (v["setting"] or {}).get("worst_case", v["note"])]
                   for m, v in d["cheapest"].items()])
+    levels = d["info"].get("accuracy_levels") or []
+    if levels:
+        print("\ncheapest setting reaching each accuracy on every case with the metric")
+        _print_table(["metric", *[f"{lv:.0%}: setting (total wall [s])" for lv in levels]],
+                     [[m, *[_setting_text(s["cheapest_at"].get(f"{lv:g}")) for lv in levels]]
+                      for m, s in d["settings_summary"].items() if "cheapest_at" in s])
     if d.get("effects"):
         print("\ncost of each effect (paper grid 800 x 480, M = 0.5 kg, theta = 10 deg, "
               "Coulomb 30 deg; fastest of the rounds)")
@@ -238,6 +266,12 @@ def _print_cost(d: dict) -> None:
         print("ratio = with / without; ratio/cell = per cell update of the case; wet = the "
               "kernel per cell update on a fully wet grid sliding at 1 m/s (same work with "
               "and without the effect)")
+
+
+def _setting_text(s) -> str:
+    if not s:
+        return "none of the study's"
+    return f"{s['scheme']} {s['dx_m'] * 1e3:g} mm ({s['wall_time_s']:.3g} s)"
 
 
 def _write_cost(out: Path, d: dict) -> None:
@@ -278,7 +312,8 @@ def run_stability(args) -> int:
         overrides["n_random"] = args.random
     only = [c.strip() for c in args.cases.split(",") if c.strip()] if args.cases else None
     study = S.run_stability_study("quick" if args.quick else "full", only=only,
-                                  threads=args.threads, progress=_progress(args), **overrides)
+                                  threads=args.threads, progress=_progress(args),
+                                  order=args.order, **overrides)
     if only is not None and not study.rows:
         raise UsageError(f"--cases {args.cases!r} selects no case")
     d = _jsonable(study.as_dict())

@@ -22,7 +22,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
-from .options import add_cache_options, cache_dir
+from .options import add_cache_options, add_order_option, cache_dir
 from ..outdir import OutputFolderError, check_replaceable, staged_folder
 
 DEFAULT_OUT_ROOT = Path("slumplab-out")
@@ -52,21 +52,31 @@ def register(subparsers) -> None:
                         "and shown but do not gate)")
     p.add_argument("--uncertainty", choices=("none", "numerical", "full"), default="numerical",
                    help="uncertainty terms of each validation verdict: 'numerical' (default) "
-                        "adds a three-grid study at 2dx and 4dx (about 14 %% more run time) "
-                        "and gives every comparison its grid uncertainty, which at the "
-                        "standard 5 mm is as large as the model-lab differences being judged; "
-                        "'full' adds one run pair per uncertain input (mass, r0, density, "
-                        "slope, friction parameters, grain size, h0 choice: about 12-18x the "
-                        "runs), worth it for a final report; 'none' compares the bare error "
-                        "(plus a stated measurement uncertainty)")
+                        "adds a three-grid study that refines from the chosen cell size dx "
+                        "(runs at dx/2 and 2dx), judges the dx/2 answer and gives it the "
+                        "grid convergence band; 'full' adds one run pair per uncertain input "
+                        "(mass, r0, density, slope, friction parameters, grain size, h0 "
+                        "choice), worth it for a final report; 'none' compares the bare "
+                        "error of the dx answer (plus a stated measurement uncertainty)")
     p.add_argument("--jobs", type=int, metavar="N",
                    help="local worker processes (default: os.cpu_count())")
     p.add_argument("--scheduler", metavar="ADDR", help="Dask distributed scheduler address")
+    add_order_option(p, 2, "the validation tier's runs (the reproduction tier keeps the "
+                           "paper's order 1)")
     p.add_argument("--resolution", metavar="R", default="standard",
                    help="quick (10 mm), standard (5 mm, default), paper (2.5 mm) or a cell "
-                        "size with its unit, e.g. 4mm.  Median x_d / h_inf errors of the "
-                        "paper releases ('slumplab study cost'): quick 20 %%/14 %%, standard "
-                        "16 %%/12 %%, paper 11 %%/7 %% (see validation/cases.py)")
+                        "size with its unit, e.g. 4mm; with --uncertainty numerical or full "
+                        "the verdicts judge the runs at half this size.  What each costs and "
+                        "buys: 'slumplab study cost'")
+    p.add_argument("--accuracy", metavar="F", type=float,
+                   help="accuracy mode: halve each case's cell size (rerunning its grid "
+                        "study) until the numerical band k u_num is at most F times the "
+                        "tolerance for every comparison with a measurement, within --budget; "
+                        "the summary says what was reached and what it cost (0 < F <= 1, "
+                        "e.g. 0.3)")
+    p.add_argument("--budget", metavar="T",
+                   help="wall-time budget of the accuracy mode with its unit, e.g. 120s or "
+                        "10min (default 600s)")
     p.add_argument("--full-sweep", action="store_true",
                    help="every Table II set on every experiment (default: the best fit per "
                         "slope, and all Table II sets only where measurements exist)")
@@ -99,21 +109,33 @@ def run(args) -> int:
     from slumplab.validation.cases import param_sets_of, parse_resolution
     from slumplab.validation.engine import EngineError
     from slumplab.validation.harness import TIERS, HarnessError, run_harness, write_results
-    from slumplab.validation.units import UnitInputError
+    from slumplab.validation.units import UnitInputError, parse_time
 
     from ..document import build_document, render_console
-    from ..figures_validate import build_figures
+    from ..figures_validate import build_figures, cost_study_figures
     from ..html import render_html
     from ..junit import write_junit
     from ..markdown import render_markdown
 
     cost, stability = _studies(args.study)  # read before any run: fail fast
     try:
-        resolution = parse_resolution(args.resolution)
+        resolution = parse_resolution(args.resolution, args.order)
     except UnitInputError as exc:
         raise UsageError(f"--resolution: {exc}") from None
     if args.jobs is not None and args.jobs < 1:
         raise UsageError("--jobs must be at least 1")
+    budget_s = None
+    if args.budget is not None:
+        if args.accuracy is None:
+            raise UsageError("--budget applies to --accuracy only")
+        try:
+            budget_s = parse_time(args.budget)
+        except UnitInputError as exc:
+            raise UsageError(f"--budget: {exc}") from None
+        if not budget_s > 0:
+            raise UsageError(f"--budget must be a positive time, got {args.budget!r}")
+    if args.accuracy is not None and not (0 < args.accuracy <= 1):
+        raise UsageError(f"--accuracy must lie in (0, 1], got {args.accuracy!r}")
     tiers = [t.strip() for t in args.tiers.split(",") if t.strip()]
     bad = [t for t in tiers if t not in TIERS]
     if bad or not tiers:
@@ -149,13 +171,16 @@ def run(args) -> int:
                              selection="full" if args.full_sweep else "default",
                              cache_dir=cache, tiers=tiers, experiments=experiments,
                              quiet=args.quiet, uncertainty=args.uncertainty, params=params,
-                             input_uncertainties=u_fit)
+                             input_uncertainties=u_fit, accuracy=args.accuracy,
+                             budget_s=budget_s)
     except (HarnessError, EngineError, StoreError, TableError) as exc:
         raise UsageError(str(exc)) from None
     meta = {"command": "slumplab validate " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["validate"]
             else "slumplab validate"}
-    doc = build_document(result, figures=build_figures(result), meta=meta, cost=cost,
-                         stability=stability)
+    figures = build_figures(result)
+    if cost:
+        figures["cost"] = cost_study_figures(cost)
+    doc = build_document(result, figures=figures, meta=meta, cost=cost, stability=stability)
     if saved is not None:
         from ..calibration_section import calibration_section
         at = next((i + 1 for i, s in enumerate(doc.sections) if s.key == "validation"),
@@ -178,9 +203,26 @@ def run(args) -> int:
                           "files": {k: str(v) for k, v in paths.items()}}, indent=2))
     else:
         print(render_console(doc))
+        if result.summary.get("accuracy"):
+            print(accuracy_text(result.summary["accuracy"]))
         print(f"report: {paths['html']}")
         print(f"results in {out}")
     return result.exit_code
+
+
+def accuracy_text(acc: dict) -> str:
+    """What the accuracy mode reached: per case the cell size judged, the worst
+    ``k u_num / tolerance`` and whether the target was met; then the time spent."""
+    lines = [f"accuracy mode: target k u_num <= {acc['target']:g} x tolerance, budget "
+             f"{acc['budget_s']:.0f} s, spent {acc['spent_s']:.1f} s"
+             + (f"; stopped: {acc['stopped']}" if acc.get("stopped") else "")]
+    for cid, c in acc["cases"].items():
+        ratio = c["worst_ratio"]
+        lines.append(f"  {cid}: judged at {c['judged_dx_m'] * 1e3:g} mm after "
+                     f"{c['refinements']} refinement(s), worst k u_num / tolerance "
+                     + ("not estimable" if ratio is None else f"{ratio:.2f}")
+                     + (" (reached)" if c["reached"] else " (not reached)"))
+    return "\n".join(lines)
 
 
 def _fit_uncertainties(saved):

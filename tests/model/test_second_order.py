@@ -5,6 +5,7 @@ symmetric and at rest when the deposit is."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -77,3 +78,17 @@ def test_second_order_heap_below_friction_angle_stays_exactly_at_rest():
 def test_order_outside_the_offered_set_is_refused():
     with pytest.raises(ValueError, match="order"):
         Scene(releases=(Cylinder(0.5, 0.6, 0.05, 0.04),), order=3)
+
+
+def test_second_order_arrested_flow_stays_bit_for_bit_at_rest():
+    # a release that flows and arrests at order 2, continued from its arrested state: the
+    # held faces keep every depth and momentum exactly as they were
+    sc = Scene(dx=0.01, nx=60, ny=50, slope=math.radians(10), friction=Coulomb(math.radians(28)),
+               releases=(Cylinder(0.2, 0.25, 0.05, 0.05),), order=2, plane="bounded", t_max=5.0)
+    res = simulate(sc)
+    assert res.status == "arrested" and res.h.shape == (60, 50)
+    more = simulate(replace(sc, stop_on_arrest=False, max_steps=200),
+                    initial=(res.h, res.hu, res.hv))
+    assert more.steps == 200
+    np.testing.assert_array_equal(more.h, res.h)
+    assert not more.hu.any() and not more.hv.any()

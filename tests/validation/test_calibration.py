@@ -1,9 +1,10 @@
 """Friction calibration on twin experiments (tests/twins.py), ingested through `slumplab ingest`.
 
-The twins here are made at the calibration's own grid (10 mm, the ``quick`` preset), so the
-fit sees measurement noise only and its 95 % intervals can be checked against the known
-truth; the grid's bias on the fitted angles is a separate, reported figure.  Truths are not
-Table II values: Coulomb delta = 29 deg, mu(I) (delta_s, delta_2) = (25, 31) deg.
+The twins here are made at 2.5 mm (order 2), four times finer than the calibration's
+grid (10 mm, the ``quick`` preset, refitted at 5 mm), never on the fit's own grid, where
+the grid's error would cancel: the 95 % intervals, which include the shift between the two
+fits, are checked against the known truth.  Truths are not Table II values: Coulomb
+delta = 29 deg, mu(I) (delta_s, delta_2) = (25, 31) deg.
 """
 
 from __future__ import annotations
@@ -27,12 +28,12 @@ from slumplab.validation.calibration import (CalibrationError, Objective, coarse
 from slumplab.validation.calibration_ci import calibrate
 from slumplab.validation.cases import parse_resolution, table_ii_sets
 
-DX = 10e-3
+DX = 2.5e-3   # finer than the fit (10 mm, refitted at 5 mm), never its own grid
 QUICK = parse_resolution("quick")
 COULOMB = Twin(exp_id="synthetic-twin-c29", friction="coulomb", delta=29.0, dx=DX,
-               pin_every=2, seed=1)
+               pin_every=8, seed=1)
 MUI = Twin(exp_id="synthetic-twin-m25-31", friction="mu_i", delta_s=25.0, delta_2=31.0,
-           dx=DX, pin_every=2, seed=2)
+           dx=DX, pin_every=8, seed=2)
 
 
 def inside(ci, truth):
@@ -48,8 +49,7 @@ def cache(tmp_path_factory):
 @pytest.fixture(scope="module")
 def store_dir(tmp_path_factory, cache):
     work = tmp_path_factory.mktemp("calib")
-    for twin in (COULOMB, MUI, replace(COULOMB, exp_id="synthetic-twin-c30.4", delta=30.4),
-                 replace(MUI, exp_id="synthetic-twin-m24.3-29.7", delta_s=24.3, delta_2=29.7)):
+    for twin in (COULOMB, MUI):
         ingest_twin(twin, work / "in", work / "store", cache)
     # a copy whose pin table states an uncertainty of zero in its first row
     zero = write_folder(replace(COULOMB, exp_id="synthetic-twin-zero-u"), work / "zero", cache)
@@ -73,7 +73,12 @@ def test_coulomb_recovered_inside_ci_through_the_cli(store_dir, cache, tmp_path,
         assert key in c
     assert inside(c["ci95"]["delta"], 29.0), c["ci95"]
     lo, hi = c["ci95"]["delta"]
-    assert lo is not None and hi is not None and hi - lo < 2.0     # closed and informative
+    # closed and informative: the profile at 10 mm and the grid term of the refit at 5 mm
+    assert lo is not None and hi is not None and hi - lo < 4.0
+    g = c["grid_check"]
+    assert g["resolution"]["dx_m"] == pytest.approx(5e-3)
+    assert c["parameters"]["delta"] == g["parameters"]["delta"]
+    assert c["grid_term"]["delta"] == pytest.approx(abs(g["shift"]["delta"]))  # 3 |s| / 3
     assert c["identifiable"] == {"delta": True} and c["converged"]
     assert c["table2_best"] in ("coulomb-d28", "coulomb-d30")     # 29 lies between them
     assert {r["quantity"] for r in c["residuals"]} >= {"x_d", "perimeter", "pin", "front"}
@@ -94,7 +99,16 @@ def test_mui_recovered_inside_ci(store_dir, cache):
                                               and (rho is None or abs(rho) <= 0.95))
 
 
-def test_table_ii_stage_picks_the_nearest_set(store_dir, cache):
+def test_table_ii_stage_picks_the_nearest_set(tmp_path, cache):
+    # the selection logic on twins made on the stage's own grid (10 mm), where "nearest"
+    # is a property of the angles alone: on a finer twin the grid's bias on the deposit
+    # moves the best Table II set by more than the 2 deg between the sets
+    store_dir = tmp_path / "store"
+    own = (replace(COULOMB, exp_id="synthetic-twin-c30.4", delta=30.4, dx=10e-3, pin_every=2),
+           replace(MUI, exp_id="synthetic-twin-m24.3-29.7", delta_s=24.3, delta_2=29.7,
+                   dx=10e-3, pin_every=2))
+    for twin in own:
+        ingest_twin(twin, tmp_path / "in", store_dir, cache)
     store = open_store(store_dir)
     sets = table_ii_sets(store)
     cases = (("synthetic-twin-c30.4", "coulomb", "coulomb-d30"),

@@ -19,8 +19,8 @@ from twins import Twin, ingest_twin  # noqa: E402
 from slumplab.reports.cli import main
 from slumplab.validation.calibration import physical_bounds
 
-TWIN = Twin(exp_id="synthetic-twin-bayes-c29", friction="coulomb", delta=29.0, dx=10e-3,
-            pin_every=2, seed=1)
+TWIN = Twin(exp_id="synthetic-twin-bayes-c29", friction="coulomb", delta=29.0, dx=2.5e-3,
+            pin_every=8, seed=1)
 
 
 class _Gaussian:

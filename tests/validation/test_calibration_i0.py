@@ -2,10 +2,14 @@
 identifiable where the data cannot bound it.
 
 The twin (tests/twins.py, mu(I) (delta_s, delta_2, I0) = (25 deg, 31 deg, 0.3), made and
-fitted at 10 mm, ingested through `slumplab ingest`) has only its perimeter measured: an
-outline is the deposit's end state, and I0 only shapes how the flow gets there.  One
-kernel variant (mu(I), order 1).  The three-parameter profile code is also checked on
-objectives of known shape (no solver).
+fitted at 10 mm and order 1 on one grid (``--order 1 --single-grid``: the conditions of the
+README's figures; at order 2 the same outline closes I0's interval at a factor of about 9,
+just inside the factor 10 called identifiable), ingested through `slumplab ingest`) has
+only its perimeter measured: an outline is the deposit's end state, and I0 only shapes how
+the flow gets there.  What is tested is the information in the data, so the twin is made
+on the fit's own grid, where the grid's bias cancels; the grid's part of a calibration
+interval is tested with finer twins in tests/validation/test_calibration.py.  The
+three-parameter profile code is also checked on objectives of known shape (no solver).
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from slumplab.validation.calibration import LawFit, physical_bounds
 from slumplab.validation.calibration_ci import intervals, law_json
 
 TWIN = Twin(exp_id="synthetic-twin-m-perimeter-i0", friction="mu_i", delta_s=25.0,
-            delta_2=31.0, dx=10e-3, pin_every=2, seed=2, tables=("perimeter",))
+            delta_2=31.0, dx=10e-3, order=1, pin_every=2, seed=2, tables=("perimeter",))
 
 
 def test_perimeter_alone_cannot_bound_i0(tmp_path):
@@ -39,7 +43,8 @@ def test_perimeter_alone_cannot_bound_i0(tmp_path):
     with redirect_stdout(buf):
         rc = main(["calibrate", "--store", str(store), "--experiments", TWIN.exp_id,
                    "--friction", "mui", "--free", "i0", "--resolution", "quick", "--cache",
-                   str(cache), "--json", "--quiet", "--save", "outline-only"])
+                   str(cache), "--json", "--quiet", "--save", "outline-only",
+                   "--single-grid", "--order", "1"])
     assert rc == 0
     res = json.loads(buf.getvalue())["mu_i"]
     assert set(res["parameters"]) == {"delta_s", "delta_2", "i0"}

@@ -28,8 +28,8 @@ from slumplab.validation.cases import parse_resolution
 
 QUICK = parse_resolution("quick")
 
-BASE = Twin(exp_id="synthetic-twin-loo", friction="coulomb", delta=29.0, dx=10e-3,
-            pin_every=2)
+BASE = Twin(exp_id="synthetic-twin-loo", friction="coulomb", delta=29.0, dx=2.5e-3,
+            pin_every=8)
 SAME = [replace(BASE, exp_id="synthetic-twin-loo-c29-th05", slope=5.0, seed=21),
         replace(BASE, exp_id="synthetic-twin-loo-c29-th15", slope=15.0, seed=22)]
 DIFFERENT = [SAME[0], replace(BASE, exp_id="synthetic-twin-loo-c33-th15", slope=15.0,
@@ -66,7 +66,8 @@ def test_a_fit_on_one_slope_predicts_the_other(store_dir, cache):
     assert [(p["left_out"], p["fitted_on"]) for p in preds] == [
         (SAME[0].exp_id, [SAME[1].exp_id]), (SAME[1].exp_id, [SAME[0].exp_id])]
     for p in preds:
-        assert abs(p["parameters"]["delta"] - 29.0) < 0.5, p["parameters"]
+        lo, hi = p["ci95"]["delta"]
+        assert lo <= 29.0 <= hi, (p["parameters"], p["ci95"])   # the grid term included
         alone = calibrate(open_store(store_dir), p["fitted_on"], ("coulomb",),
                           resolution=QUICK, cache_dir=cache)["coulomb"]
         assert p["parameters"] == alone["parameters"] and p["ci95"] == alone["ci95"]
@@ -76,7 +77,8 @@ def test_a_fit_on_one_slope_predicts_the_other(store_dir, cache):
         assert by["x_d"]["params"] == f"delta={p['parameters']['delta']:g}"
         for m in ("x_d", "h_inf", "y_inf"):
             assert by[m]["verdict"] in ("pass", "inconclusive"), by[m]
-            assert by[m]["u_num"] is not None and by[m]["u_num"] > 0    # the grid study ran
+            # the grid study ran: a band, or the reason it gives none
+            assert (by[m]["u_num"] or 0) > 0 or "not estimable" in by[m]["reason"], by[m]
         assert p["verdicts"] == {v: sum(r["verdict"] == v for r in p["rows"])
                                  for v in {r["verdict"] for r in p["rows"]}}
 

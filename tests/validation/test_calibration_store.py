@@ -23,8 +23,8 @@ from slumplab.labdata.paramsets import load_saved_set
 from slumplab.labdata.store import open_store
 from slumplab.reports.cli import main
 
-TWIN = Twin(exp_id="synthetic-twin-save-c29", friction="coulomb", delta=29.0, dx=10e-3,
-            pin_every=2, seed=11)
+TWIN = Twin(exp_id="synthetic-twin-save-c29", friction="coulomb", delta=29.0, dx=2.5e-3,
+            pin_every=8, seed=11)
 
 
 def files(folder):
@@ -71,12 +71,17 @@ def test_save_writes_the_fit_with_its_provenance(store_dir, saved):
                                                                       abs=1e-12)
     p = got.provenance
     assert p["experiments"] == [TWIN.exp_id]
-    assert p["resolution"] == {"name": "quick", "dx_m": pytest.approx(0.01)}
+    assert p["resolution"] == {"name": "quick", "dx_m": pytest.approx(0.01), "order": 2,
+                               "two_grids": True}
     assert p["solver_version"] == __version__
     saved_at = datetime.fromisoformat(p["saved_utc"])
     assert abs((datetime.now(timezone.utc) - saved_at).total_seconds()) < 3600
     law = p["laws"]["coulomb"]
     assert law["ci95"] == fit["ci95"] and law["objective"] == fit["objective"]
+    # the save records the reduced chi^2 and the grid shift behind the interval
+    assert law["objective"]["reduced_chi2"] == fit["objective"]["reduced_chi2"]
+    assert law["grid_check"]["shift"] == fit["grid_check"]["shift"]
+    assert law["grid_term"]["delta"] == pytest.approx(abs(fit["grid_check"]["shift"]["delta"]))
     lo, hi = law["ci95"]["delta"]
     assert lo < 29.0 < hi                               # the truth inside the saved interval
     assert "calibrate" in p["command"] and "--save twinfit" in p["command"]

@@ -3,7 +3,9 @@
 The monotone case is the published worked example of Celik et al. (2008, J. Fluids Eng. 130,
 078001, Table 1, first column: the dimensionless reattachment length on 18000, 8000 and 4500
 cells of a 2D grid): phi = 6.063, 5.972, 5.863 with r21 = 1.5, r32 = 1.333 give p = 1.53,
-phi_ext = 6.1685, e_a = 1.5 %, e_ext = 1.7 % and GCI_fine = 2.2 %, as printed.  The
+phi_ext = 6.1685, e_a = 1.5 %, e_ext = 1.7 % and GCI_fine = 2.2 %, as printed (with
+Celik's safety factor 1.25; the order-and-factor rule of Oberkampf & Roy 2010 used here
+gives 3 for an observed order 1.53 against a formal 2, so 3 / 1.25 times that GCI).  The
 published outputs of the oscillatory column could not be retrieved here, so the oscillatory
 and diverging cases are checked against values derived by hand from the definitions.
 """
@@ -26,13 +28,22 @@ def test_celik_2008_table1_monotone():
     assert h2 / h1 == pytest.approx(1.5)
     assert h3 / h2 == pytest.approx(1.333, abs=1e-3)
     g = grid_study(6.063, 5.972, 5.863, h1, h2, h3, formal_order=2.0)
-    assert g.kind == "monotone" and g.converged
-    assert g.safety_factor == FS_CONVERGED
+    assert g.kind == "monotone" and not g.converged and not g.asymptotic and g.estimable
+    assert g.safety_factor == FS_UNRELIABLE
     assert g.observed_order == pytest.approx(1.53, abs=0.005)
     assert g.extrapolated == pytest.approx(6.1685, abs=5e-4)
     assert g.approx_relative_error == pytest.approx(0.015, abs=5e-4)
     assert g.extrapolated_relative_error == pytest.approx(0.017, abs=5e-4)
-    assert g.gci_relative == pytest.approx(0.022, abs=5e-4)
+    # Celik's 2.2 % at Fs = 1.25, here at Fs = 3 with the same order 1.53
+    assert g.gci_relative == pytest.approx(0.022 * FS_UNRELIABLE / FS_CONVERGED, abs=1.5e-3)
+
+
+def test_observed_order_at_the_formal_one_is_asymptotic():
+    # phi = 1 + h^2: e21 = 3, e32 = 12, r = 2 -> p = 2 = formal: Fs 1.25, GCI 1.25 * 3 / 3
+    g = grid_study(2.0, 5.0, 17.0, 1.0, 2.0, 4.0, formal_order=2.0)
+    assert g.asymptotic and g.converged and g.safety_factor == FS_CONVERGED
+    assert g.gci == pytest.approx(1.25)
+    assert g.extrapolated == pytest.approx(1.0)
 
 
 def test_constant_ratio_first_order_by_hand():
@@ -57,24 +68,35 @@ def test_oscillatory_by_hand():
     assert g.observed_order == pytest.approx(1.0)  # ln|e32/e21| / ln 2 = ln 2 / ln 2
 
 
-def test_divergent_by_hand():
-    # e21 = 2, e32 = 1: the differences grow under refinement
+def test_divergent_is_not_estimable():
+    # e21 = 2, e32 = 1: the differences grow under refinement -> no numerical uncertainty
     g = grid_study(13.0, 11.0, 10.0, 1.0, 2.0, 4.0, formal_order=1.0)
-    assert g.kind == "divergent" and not g.converged
+    assert g.kind == "divergent" and not g.converged and not g.estimable
     assert g.observed_order == pytest.approx(-1.0)
-    assert g.gci == pytest.approx(3.0 * 2.0)
+    assert math.isnan(g.gci) and math.isnan(g.u_num)
+    assert "no numerical uncertainty" in g.note
 
 
-def test_implausible_order_reverts_to_formal():
-    # e21 = 0.01, e32 = 1 -> p = ln 100 / ln 2 = 6.6 > formal + 1 = 2
+def test_slow_monotone_is_not_estimable():
+    # e21 = 0.9, e32 = 1: p = ln(1/0.9) / ln 2 = 0.15 < P_MIN: the answer may not converge
+    g = grid_study(10.0, 10.9, 11.9, 1.0, 2.0, 4.0, formal_order=2.0)
+    assert g.kind == "monotone" and not g.estimable and not g.converged
+    assert math.isnan(g.u_num)
+
+
+def test_order_above_the_formal_uses_the_formal_with_factor_3():
+    # e21 = 0.01, e32 = 1 -> p = ln 100 / ln 2 = 6.6: order min(p, 1) = 1, Fs = 3
     g = grid_study(1.0, 1.01, 2.01, 1.0, 2.0, 4.0, formal_order=1.0)
-    assert g.kind == "monotone" and not g.plausible and not g.converged
+    assert g.kind == "monotone" and not g.converged and not g.asymptotic and g.estimable
     assert g.gci == pytest.approx(3.0 * 0.01 / (2.0 - 1.0))
 
 
 def test_grid_independent_and_undefined():
     g = grid_study(4.0, 4.0, 4.0, 1.0, 2.0, 4.0)
-    assert g.converged and g.gci == 0.0 and g.u_num == 0.0
+    assert g.converged and 0.0 < g.gci <= 1e-8 and g.u_num == g.gci / 2
+    # differences at round-off are grid independence, with a band of round-off size
+    g = grid_study(1.0, 1.0 + 4e-15, 1.0 - 3e-15, 1.0, 2.0, 4.0, formal_order=2.0)
+    assert g.kind == "grid independent" and g.gci >= 4e-15
     g = grid_study(4.0, math.nan, 4.0, 1.0, 2.0, 4.0)
     assert g.kind == "undefined" and not g.converged and math.isnan(g.u_num)
 

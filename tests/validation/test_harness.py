@@ -186,11 +186,18 @@ def test_bundled_experiment_is_not_measured_never_pass(tmp_path):
     assert math.isfinite(xd.predicted) and xd.predicted > 0.1   # the model still ran
     assert res.claims and any(c["claim_id"] == "IVA-01" for c in res.claims)
     assert res.edge_summary   # edge-threshold sensitivity reported
-    # without measurements the prediction still carries its numerical uncertainty
-    assert xd.u_num is not None and xd.u_num > 0 and xd.u_meas is None
-    assert xd.observed_order is not None and xd.converged in (True, False)
-    pred = res.cases[0]["uncertainty"]["x_d"]
-    assert pred["statement"].startswith("x_d = ") and "at 10 mm" in pred["statement"]
+    # without measurements the prediction still carries its grid study: a numerical
+    # uncertainty, or the reason there is none; the answer judged is the study's finest (5 mm)
+    assert xd.u_meas is None and xd.observed_order is not None
+    pred = res.cases[0]["uncertainty"]
+    assert any(p["u_num"] for p in pred.values() if p["grid"])
+    for m in ("x_d", "x_up", "y_inf", "aspect_ratio", "h_inf"):
+        p = pred[m]
+        assert (p["u_num"] is not None and p["u_num"] > 0) != bool(p["not_estimable"]), (m, p)
+        assert "at 5 mm" in p["statement"] and p["judged_dx"] == 5e-3
+        if p["u_num"]:
+            assert p["statement"].startswith(f"{m} = ")
+    assert xd.predicted == pred["x_d"]["value"]
     assert res.summary["uncertainty_runs"]["numerical"] == 2
 
 

@@ -129,7 +129,9 @@ def test_edge_threshold_monotonicity():
 
 
 def test_default_edge_threshold():
-    assert default_edge_threshold(100e-6) == 100e-6  # one grain diameter
+    assert default_edge_threshold(100e-6) == 1e-3   # the paper's outermost contour, 1 mm
+    assert default_edge_threshold(400e-6) == 1e-3
+    assert default_edge_threshold(2e-3) == 2e-3     # never thinner than one grain
     for bad in (0.0, -1e-4, float("nan")):
         with pytest.raises(ValueError):
             default_edge_threshold(bad)
@@ -220,3 +222,35 @@ def test_front_rmse():
     # after the model's last time the deposit is at rest: its last position holds
     assert abs(front_rmse(model, np.array([[5.0, model[-1, 1]]]))) == 0.0
     assert math.isnan(front_rmse(model[:0], lab))
+
+
+def test_edge_of_a_flat_block_is_its_cell_faces():
+    # a uniform block next to dry cells: the reconstruction is flat up to the faces, so the
+    # edge is at the faces for any threshold below the depth (interpolating between cell
+    # centres would put it (H - thr) / H of a cell beyond, into the dry cells)
+    dx = 2e-3
+    x = (np.arange(20) - 10) * dx
+    y = (np.arange(12) - 6) * dx
+    h = np.zeros((20, 12))
+    h[8:13, 4:8] = 0.01
+    for thr in (1e-4, 5e-3, 9.9e-3):
+        m = field_metrics(h, x, y, thr)
+        assert m.x_d == pytest.approx(x[12] + dx / 2, abs=1e-8)
+        assert m.x_up == pytest.approx(-(x[8] - dx / 2), abs=1e-8)
+        assert m.y_inf == pytest.approx(4 * dx, abs=1e-8)
+        poly = model_perimeter(h, x, y, thr)
+        assert poly[:, 0].max() == pytest.approx(x[12] + dx / 2, abs=1e-8)
+        assert abs(polygon_area(poly)) == pytest.approx(5 * 4 * dx * dx, rel=1e-5)
+
+
+def test_edge_inside_a_linear_ramp_is_exact():
+    # h falls linearly down-slope from a plateau: minmod reproduces a linear profile inside
+    # each interior cell, so the contour is where the straight line crosses the threshold
+    dx = 1e-3
+    x = np.arange(40) * dx
+    y = (np.arange(5) - 2) * dx
+    prof = np.clip(0.02 - 1.0 * (x - 0.005), 0.0, 0.015)   # slope -1, plateau 15 mm
+    h = np.repeat(prof[:, None], 5, axis=1)
+    thr = 0.0073
+    m = field_metrics(h, x, y, thr)
+    assert m.x_d == pytest.approx(0.005 + (0.02 - thr), abs=1e-9)

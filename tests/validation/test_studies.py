@@ -16,7 +16,7 @@ import pytest
 
 matplotlib.use("Agg")
 
-from slumplab.model import Scene  # noqa: E402
+from slumplab.model import Scene, simulate  # noqa: E402
 from slumplab.reports.cli import main  # noqa: E402
 from slumplab.validation.studies import cost as C  # noqa: E402
 from slumplab.validation.studies import stability as S  # noqa: E402
@@ -137,18 +137,23 @@ def test_tiny_cost_study_rows_errors_and_orders(tiny_cost):
         d["cheapest"]["l1_depth"]["setting"]["error"] <= C.DEFAULT_TOLERANCES["l1_depth"]
 
 
-def test_deposit_errors_use_the_extrapolated_reference():
+def test_deposit_errors_are_against_a_finer_second_order_reference():
     case = C.all_cases()["M0.5-th10-C30"]
-    st = C.run_cost_study([case], spacings=(10e-3, 5e-3), schemes=HLLC1, effects=False)
-    coarse, fine = sorted(st.rows, key=lambda r: -r["dx_m"])
+    st = C.run_cost_study([case], spacings=(20e-3, 10e-3), schemes=HLLC1, effects=False)
+    assert st.info["reference_dx_m"] == pytest.approx(5e-3)
+    assert st.info["reference_scheme"] == "hllc-o2"
+    ref_run = simulate(case.scene(5e-3, "hllc", 2))
+    want = case.measure(ref_run)[0]
     for m in C.DEPOSIT_METRICS:
-        ref = st.references[case.name][m]["value"]
-        f1, f2 = fine["values"][m], coarse["values"][m]
-        assert ref == pytest.approx(f1 + (f1 - f2))  # assumed order 1, ratio 2
-        # so the coarse grid's error is twice the fine grid's, by construction
-        assert coarse[m] == pytest.approx(2 * fine[m], rel=1e-9)
-        assert fine[m] < 0.2  # within 20 % already at 5 mm
+        ref = st.references[case.name][m]
+        assert ref["value"] == pytest.approx(want[m], rel=1e-12) and ref["dx_m"] == 5e-3
+        for r in st.rows:
+            assert r[m] == pytest.approx(abs(r["values"][m] - want[m]) / abs(want[m]))
     assert st.observed_order[case.name]["x_d"] is None  # needs three grids
+    levels = st.settings_summary["x_d"]["cheapest_at"]
+    assert set(levels) == {f"{lv:g}" for lv in C.ACCURACY_LEVELS}
+    for lv, best in levels.items():
+        assert best is None or best["error"] <= float(lv)
 
 
 def test_cli_cost_json_shape(capsys, tmp_path):

@@ -58,7 +58,9 @@ def test_make_row_relative_uses_measured_scale_and_explains():
                  slope=0.0, aspect=0.86)
     assert r.verdict == "inconclusive"
     assert r.reason.startswith("numerical 5.7% of x_d")   # 2 * 5 mm / 175 mm
-    assert "--resolution 2.5mm would bring it to about 2.9%" in r.reason   # order 1: half
+    # order 1: half the numerical term at half the cell size
+    assert ("judging at 2.5mm (--resolution 5mm, whose study refines to 2.5mm) would bring "
+            "it to about 2.9%") in r.reason
     assert r.u_val == pytest.approx(math.hypot(0.005, 0.001))
     assert r.u_meas is None
     # a clear miss stays a fail; a near-perfect prediction passes
@@ -66,6 +68,18 @@ def test_make_row_relative_uses_measured_scale_and_explains():
                     budget=b, slope=0.0, aspect=0.86).verdict == "fail"
     assert make_row("validation", "c", "e", "coulomb", "", "x_d", 0.176, 0.175, tol,
                     budget=Budget(u_num=0.001), slope=0.0, aspect=0.86).verdict == "pass"
+
+
+def test_a_grid_study_without_an_estimate_is_never_conclusive():
+    # a near-perfect prediction whose grid study diverged: no numerical uncertainty, so
+    # neither pass nor fail, and the reason says why
+    tol = tolmod.load()
+    b = Budget(u_num=None, not_estimable="divergent over the three grids: ...")
+    for pred in (0.176, 0.30):
+        r = make_row("validation", "c", "e", "coulomb", "", "x_d", pred, 0.175, tol,
+                     budget=b, dx=2.5e-3, slope=0.0, aspect=0.86)
+        assert r.verdict == "inconclusive"
+        assert r.reason.startswith("numerical uncertainty not estimable at 2.5 mm (divergent")
 
 
 def test_not_measured_keeps_the_prediction_budget_and_never_passes():

@@ -16,13 +16,16 @@ before anything is timed) and one error per metric:
     resolves; the verification tests use the same contour);
 
 * the paper's releases (2 m x 1.2 m plane, release 0.5 m from the up-slope edge):
-  ``x_d``, ``h_inf`` and ``aspect_ratio`` (``y_inf/x_inf``), each as a relative error against
-  the Richardson-extrapolated answer of the two finest grids of the reference scheme
-  (:data:`REFERENCE_SCHEME`), ``f_ref = f_1 + (f_1 - f_2)/(r^p - 1)`` with the *assumed*
-  order ``p = ASSUMED_ORDER = 1`` (the nominal order of the first-order Godunov scheme; the
-  dry front and the edge contour limit any scheme to about first order).  The *observed*
-  order from the three finest grids, ``p = ln(|f_3 - f_2| / |f_2 - f_1|) / ln r``, is
-  reported beside it; on the finest grid the error is an estimate by construction.
+  ``x_d``, ``x_up``, ``y_inf``, ``aspect_ratio`` (``y_inf/x_inf``) and ``h_inf`` at the
+  default 1 mm edge, each as a relative error against a *reference solution*: the same
+  release run once with the reference scheme (:data:`REFERENCE_SCHEME`, second order) on a
+  grid half the finest of the study (``reference_dx``, 0.625 mm by default), so that no
+  error of the study is an estimate of itself.  The observed order of each scheme over its
+  three finest grids is reported beside it.
+
+For each metric the study gives the cheapest setting (scheme, order, dx) whose worst error
+over the cases stays within the tolerance, and the cheapest that reaches each of
+:data:`ACCURACY_LEVELS` (1, 2 and 5 %).
 
 Lengths are metres, times seconds, errors relative [-].
 """
@@ -45,16 +48,22 @@ from .cost_cases import (DEPOSIT_METRICS, EXACT_METRICS, MANGENEY, METRICS, RITT
 from .effects import effect_costs, effect_scenes  # noqa: F401
 
 #: Grid spacings of the study [m], coarse to fine (each half the previous).
-GRID_SPACINGS = (10e-3, 5e-3, 2.5e-3, 1.25e-3)
+GRID_SPACINGS = (10e-3, 5e-3, 2.5e-3, 1.25e-3, 0.625e-3)
 
-#: Order assumed in the Richardson extrapolation of the deposit metrics [-].
-ASSUMED_ORDER = 1.0
+#: Kept for the JSON's ``info`` (the deposit references are fine-grid runs, not
+#: extrapolations) [-].
+ASSUMED_ORDER = None
+
+#: Relative errors at which the study names the cheapest setting per metric [-].
+ACCURACY_LEVELS = (0.01, 0.02, 0.05)
 
 #: Default tolerances on the relative errors, with their reasons.
 DEFAULT_TOLERANCES = {
     "l1_depth": 0.01,   # 1 % of h0 over the wave: the dam-break profile drawn to line width
     "front": 0.05,      # 5 % of the front's travel: a first-order front lags by a few cells
     "x_d": 0.02,        # 2 %: well inside the paper's lab scatter of runouts (about 5 %)
+    "x_up": 0.02,       # 2 %: as x_d
+    "y_inf": 0.02,      # 2 %: as x_d
     "h_inf": 0.02,      # 2 %: finer than the lab's pin-depth reading (about 1 mm in 5 cm)
     "aspect_ratio": 0.02,  # 2 %: y_inf/x_inf read off a perimeter to about 1-2 %
 }
@@ -62,18 +71,21 @@ TOLERANCE_REASONS = {
     "l1_depth": "1 % of h0 over the wave: the dam-break profile drawn to line width",
     "front": "5 % of the front's travel: a first-order front lags by a few cells",
     "x_d": "2 %: inside the lab scatter of runouts",
+    "x_up": "2 %: inside the lab scatter of runouts",
+    "y_inf": "2 %: inside the lab scatter of runouts",
     "h_inf": "2 %: finer than a pin-depth reading",
     "aspect_ratio": "2 %: y_inf/x_inf read off a perimeter to 1-2 %",
 }
 
-#: The scheme whose two finest grids define the extrapolated reference answer.
-REFERENCE_SCHEME = ("hllc", 1)
+#: The scheme of the reference solutions: HLLC at second order, which converges the
+#: deposit depth and its 1 mm edge (docs/architecture.md).
+REFERENCE_SCHEME = ("hllc", 2)
 
 
 # --------------------------------------------------------------------------- fits
 def richardson(f_fine: float, f_coarse: float, ratio: float = 2.0,
-               order: float = ASSUMED_ORDER) -> float:
-    """Richardson extrapolation at the study's assumed order (see :func:`numerics.richardson`)."""
+               order: float = 1.0) -> float:
+    """Richardson extrapolation at an assumed order (see :func:`numerics.richardson`)."""
     return numerics.richardson(f_fine, f_coarse, ratio, order)
 
 
@@ -123,9 +135,9 @@ class CostStudy:
             "cheapest_by_case", "settings_summary", "effects", "info")}
 
 
-def run_cost_study(cases=None, *, spacings=GRID_SPACINGS, schemes=None, tolerances=None,
+def run_cost_study(cases=None, *, spacings=GRID_SPACINGS[:-1], schemes=None, tolerances=None,
                    effects: bool = True, effect_rounds: int = 3, threads: int | None = 1,
-                   progress=None) -> CostStudy:
+                   progress=None, reference_dx: float | None = None) -> CostStudy:
     """Run the accuracy-against-cost study.
 
     Parameters
@@ -148,6 +160,9 @@ def run_cost_study(cases=None, *, spacings=GRID_SPACINGS, schemes=None, toleranc
         one thread gives reproducible relative costs).  None keeps the current setting.
     progress : callable, optional
         Called with one line of text per run.
+    reference_dx : float, optional
+        Cell size of the deposit cases' reference runs [m] (default: half the finest
+        spacing).
 
     Returns
     -------
@@ -160,12 +175,13 @@ def run_cost_study(cases=None, *, spacings=GRID_SPACINGS, schemes=None, toleranc
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     try:
         return _run_cost_study(cases, spacings, schemes, tolerances, effects, effect_rounds,
-                               progress)
+                               progress, reference_dx)
     finally:
         numba.set_num_threads(previous_threads)
 
 
-def _run_cost_study(cases, spacings, schemes, tolerances, effects, effect_rounds, progress):
+def _run_cost_study(cases, spacings, schemes, tolerances, effects, effect_rounds, progress,
+                    reference_dx=None):
     import numba
 
     cases = list(all_cases().values()) if cases is None else list(cases)
@@ -176,19 +192,20 @@ def _run_cost_study(cases, spacings, schemes, tolerances, effects, effect_rounds
     say = progress or (lambda s: None)
     study = CostStudy()
     t_start = time.perf_counter()
-    ref_scheme = REFERENCE_SCHEME if REFERENCE_SCHEME in schemes else schemes[0]
+    ref_scheme = REFERENCE_SCHEME
     ref_label = scheme_label(*ref_scheme)
+    ref_dx = float(reference_dx) if reference_dx else spacings[-1] / 2.0
     study.info = {
         "spacings_m": spacings, "schemes": [scheme_label(*s) for s in schemes],
-        "reference_scheme": ref_label, "assumed_order": ASSUMED_ORDER,
+        "reference_scheme": ref_label, "reference_dx_m": ref_dx,
+        "assumed_order": ASSUMED_ORDER, "accuracy_levels": list(ACCURACY_LEVELS),
         "tolerances": tol, "tolerance_reasons": TOLERANCE_REASONS,
         "numba_threads": numba.get_num_threads(),
         "timing": "loop wall time on the numba threads above, compilation excluded (kernels "
                   "compiled and warmed up by an untimed coarse run first); runs shorter than "
                   "0.3 s repeated (at most 5 times) and the fastest kept",
         "errors": "relative; exact cases against the exact solution, deposit cases against "
-                  f"the Richardson extrapolation (assumed order {ASSUMED_ORDER:g}) of the two "
-                  f"finest grids of {ref_label}",
+                  f"a reference run of {ref_label} at dx = {ref_dx * 1e3:g} mm",
     }
     compiled = set()
     for case in cases:
@@ -219,7 +236,13 @@ def _run_cost_study(cases, spacings, schemes, tolerances, effects, effect_rounds
                 say(f"{case.name:22s} {label:8s} dx = {dx * 1e3:5.2f} mm  {res.status:10s} "
                     f"{wall:8.3f} s  ({res.steps} steps)")
         if case.kind == "deposit":
-            _deposit_errors(case, case_rows, spacings, schemes, ref_label, study)
+            ref_scene = case.scene(ref_dx, *ref_scheme)
+            compile_kernels(ref_scene)
+            ref_res = simulate(ref_scene)
+            say(f"{case.name:22s} {ref_label:8s} dx = {ref_dx * 1e3:5.3f} mm  "
+                f"{ref_res.status:10s} {ref_res.wall_time:8.3f} s  (reference)")
+            _deposit_errors(case, case_rows, case.measure(ref_res)[0], ref_dx, ref_label,
+                            ref_res.wall_time, study)
         _orders_and_laws(case, case_rows, spacings, schemes, ref_label, study)
         study.rows += case_rows
     _pareto_and_cheapest(study, cases, tol)
@@ -229,21 +252,12 @@ def _run_cost_study(cases, spacings, schemes, tolerances, effects, effect_rounds
     return study
 
 
-def _deposit_errors(case, rows, spacings, schemes, ref_label, study) -> None:
-    if len(spacings) < 2:
-        raise ValueError("the extrapolated reference needs at least two grid spacings")
-    ratio = spacings[-2] / spacings[-1]
+def _deposit_errors(case, rows, ref_values, ref_dx, ref_label, ref_wall, study) -> None:
     refs = {}
     for metric in case.metrics:
-        per_scheme = {}
-        for scheme, order in schemes:
-            label = scheme_label(scheme, order)
-            vals = {r["dx_m"]: r["values"][metric] for r in rows if r["scheme"] == label}
-            f1, f2 = vals.get(spacings[-1]), vals.get(spacings[-2])
-            if _finite(f1) and _finite(f2):
-                per_scheme[label] = richardson(f1, f2, ratio)
-        ref = per_scheme.get(ref_label)
-        refs[metric] = {"value": _none(ref), "by_scheme": per_scheme}
+        ref = ref_values.get(metric)
+        refs[metric] = {"value": _none(ref), "dx_m": ref_dx, "scheme": ref_label,
+                        "wall_time_s": _none(ref_wall)}
         for r in rows:
             v = r["values"][metric]
             r[metric] = abs(v - ref) / abs(ref) if _finite(v) and _finite(ref) and ref else None
@@ -276,7 +290,9 @@ def _orders_and_laws(case, rows, spacings, schemes, ref_label, study) -> None:
         study.cost_law.setdefault(case.name, {})[label] = {
             "p_time": _none(-pt), "prefactor_s": _none(ct), "p_cell_updates": _none(-pc),
             "law": "wall_time_s = prefactor_s * dx_m ** -p_time"}
-    study.observed_order[case.name] = by_scheme.get(ref_label, {})
+    # the reference scheme's orders where it was studied, else the first scheme's
+    first = scheme_label(*schemes[0]) if schemes else ref_label
+    study.observed_order[case.name] = by_scheme.get(ref_label, by_scheme.get(first, {}))
     study.observed_order_by_scheme[case.name] = by_scheme
     if case.name in notes:
         study.observed_order_notes[case.name] = notes[case.name]
@@ -319,6 +335,8 @@ def _pareto_and_cheapest(study, cases, tol) -> None:
         pts.sort(key=lambda p: (p["scheme"], -p["dx_m"]))
         study.settings_summary[metric] = {"cases": names, "points": pts}
         study.pareto[metric] = pareto_front(pts)
+        study.settings_summary[metric]["cheapest_at"] = {
+            f"{level:g}": _cheapest_within(pts, level) for level in ACCURACY_LEVELS}
         ok = [p for p in pts if p["meets_tolerance"]]
         best = min(ok, key=lambda p: p["wall_time_s"]) if ok else None
         study.cheapest[metric] = {
@@ -331,8 +349,18 @@ def _pareto_and_cheapest(study, cases, tol) -> None:
         }
 
 
+def _cheapest_within(pts: list[dict], level: float) -> dict | None:
+    """The cheapest setting whose worst error over the cases is within ``level`` [-]."""
+    ok = [p for p in pts if _finite(p["error"]) and p["error"] <= level]
+    if not ok:
+        return None
+    best = min(ok, key=lambda p: p["wall_time_s"])
+    return {k: best[k] for k in ("scheme", "dx_m", "wall_time_s", "error", "worst_case")}
+
+
 __all__ = [
-    "GRID_SPACINGS", "ASSUMED_ORDER", "METRICS", "EXACT_METRICS", "DEPOSIT_METRICS",
+    "GRID_SPACINGS", "ASSUMED_ORDER", "ACCURACY_LEVELS", "METRICS", "EXACT_METRICS",
+    "DEPOSIT_METRICS",
     "DEFAULT_TOLERANCES", "REFERENCE_SCHEME", "ExactCase", "DepositCase", "RITTER", "MANGENEY",
     "paper_cases", "all_cases", "select_cases", "scheme_options", "scheme_label",
     "parse_scheme_label", "timed_run", "fit_power", "richardson", "three_grid_order",

@@ -27,7 +27,7 @@ from ..numerics import downward_crossing
 
 #: Metrics of the exact-solution cases and of the paper's releases.
 EXACT_METRICS = ("l1_depth", "front")
-DEPOSIT_METRICS = ("x_d", "h_inf", "aspect_ratio")
+DEPOSIT_METRICS = ("x_d", "x_up", "y_inf", "aspect_ratio", "h_inf")
 METRICS = EXACT_METRICS + DEPOSIT_METRICS
 
 
@@ -161,7 +161,7 @@ class DepositCase:
 
     def measure(self, res) -> tuple[dict, None]:
         m = field_metrics(res.h, res.x, res.y, default_edge_threshold(self.grain_diameter))
-        return ({"x_d": m.x_d, "h_inf": m.h_inf, "aspect_ratio": m.aspect_ratio}, None)
+        return ({k: getattr(m, k) for k in DEPOSIT_METRICS}, None)
 
 
 RITTER = ExactCase("ritter", h0=0.1, x_dam=0.5, length=1.2, t=0.3)

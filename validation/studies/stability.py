@@ -391,7 +391,8 @@ SCHEME_SWEEP = ("aspect-4.3-15deg", "film-1e-9-coulomb", "collide-head-on", "tin
 
 
 def run_stability_study(preset: str = "full", *, only=None, threads: int | None = 1,
-                        progress=None, **overrides) -> StabilityStudy:
+                        progress=None, order: int | None = None,
+                        **overrides) -> StabilityStudy:
     """Run the hard cases of a preset.
 
     Parameters
@@ -404,6 +405,8 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
         Run only the named cases (``"random"`` for the random releases).
     threads : int or None
         numba threads (default 1, see :func:`validation.studies.cost.run_cost_study`).
+    order : int, optional
+        Run only scheme options of this spatial order (1 or 2); default: the preset's.
     **overrides
         ``dx``, ``n_random``, ``random_dx``, ``random_t_max``, ``all_schemes``.
     """
@@ -419,12 +422,14 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     t0 = time.perf_counter()
     try:
-        options = scheme_options() if cfg["all_schemes"] else [("hllc", 1)]
+        options = scheme_options() if cfg["all_schemes"] else [("hllc", order or 1)]
+        if order is not None:
+            options = [(s, o) for s, o in options if o == order]
         cases = hard_cases(cfg["dx"], schemes=options)
         if cfg["all_schemes"]:
             base = {c.name: c for c in cases}
             cases += [with_scheme(base[n], s, o) for n in SCHEME_SWEEP
-                      for s, o in scheme_options() if (s, o) != ("hllc", 1)]
+                      for s, o in options if (s, o) != ("hllc", 1)]
         if only:
             cases = [c for c in cases if c.name in only or c.name.split("@")[0] in only]
         rows = []
@@ -448,7 +453,7 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
                   "random_engine": "half hypothesis @given, settings(database=None, "
                                    "derandomize=True, phases=[generate]), distinct specs; half "
                                    "numpy.random.default_rng(20130302)",
-                  "schemes": [f"{s}-o{o}" for s, o in scheme_options()]}
+                  "schemes": [f"{s}-o{o}" for s, o in options]}
     return study
 
 
