@@ -3,8 +3,8 @@
 :mod:`tomllib` is correct but not defensive: a dotted key of ``n`` parts costs it memory
 that grows like ``n**2`` (20,000 parts take 1.6 GB) and arrays or inline tables nested a
 thousand deep end in a :class:`RecursionError`.  :func:`load_toml` therefore first scans the
-text cheaply (strings and comments skipped, then counts and one regular expression) and
-refuses, before :mod:`tomllib` sees it, a file that is
+text cheaply, in one pass (strings and comments skipped, then counts and one regular
+expression), and refuses, before :mod:`tomllib` sees it, a file that is
 
 * larger than ``max_bytes`` (default 1 MiB),
 * holds more than ``max_keys`` keys (``=`` signs and table headers; default 10,000),
@@ -21,6 +21,7 @@ import os
 import re
 import tomllib
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -29,16 +30,36 @@ DEFAULT_MAX_KEYS = 10_000
 DEFAULT_MAX_KEY_PARTS = 32
 DEFAULT_MAX_DEPTH = 32
 
-# Strings and comments, matched whole so that their content is skipped by the scan.
-_SKIP = re.compile(r'''
-    (?P<plain>[^"'\#]+)                            # anything else, in one run
-  | (?P<mlb>"""(?:[^"\\]|\\.|"(?!""))*"""(?:"{0,2}))   # multi-line basic string
-  | (?P<mll>\'\'\'(?:[^']|'(?!''))*\'\'\'(?:'{0,2}))     # multi-line literal string
-  | (?P<b>"(?:[^"\\\n]|\\.)*")                     # basic string
-  | (?P<l>'[^'\n]*')                                # literal string
-  | (?P<open>["'])                                  # an unterminated string
-  | (?P<comment>\#[^\n]*)
-''', re.VERBOSE | re.DOTALL)
+# The scan of strings and comments (:func:`_strip`): a run of code up to the next opener,
+# then the body of what that opener starts, matched from just after the opener.  Each
+# pattern is matched once, where the previous match ended, and none can match a span in
+# two ways, so the scan reads the text once.
+_CODE = re.compile(r"""[^"'#]*""")
+_BODY = {
+    '"""': re.compile(r'(?:[^"\\]|\\.|"(?!""))*"""(?:"{0,2})', re.DOTALL),  # multi-line basic
+    "'''": re.compile(r"(?:[^']|'(?!''))*'''(?:'{0,2})", re.DOTALL),        # multi-line literal
+    '"': re.compile(r'(?:[^"\\\n]|\\.)*"', re.DOTALL),                      # basic string
+    "'": re.compile(r"[^'\n]*'"),                                            # literal string
+    "#": re.compile(r"[^\n]*"),                                              # comment
+}
+
+
+class _Stripped(NamedTuple):
+    """What :func:`_strip` returns.
+
+    Attributes
+    ----------
+    text : str
+        The input with strings and comments removed (their newlines kept), cut at an
+        unterminated string.
+    visited : int
+        The work of the scan: for each match, the characters from where it started to where
+        it stopped (the end of the input for one that failed), plus each skipped string
+        once more for its newlines.  Never more than twice the length of the input.
+    """
+
+    text: str
+    visited: int
 
 
 class TOMLError(tomllib.TOMLDecodeError):
@@ -64,23 +85,51 @@ class TOMLError(tomllib.TOMLDecodeError):
 _NOT_KEY_SYNTAX = bytes(b for b in range(256) if b not in b".=,[]{}\n")
 
 
-def _strip(text: str) -> str:
+def _strip(text: str) -> _Stripped:
     """The text with strings and comments removed (their newlines kept), cut at an
-    unterminated string (where :mod:`tomllib` stops too)."""
-    out = []
-    for m in _SKIP.finditer(text):  # the matches tile the text: every character is in one
-        if m.lastgroup == "plain":
-            out.append(m.group())
-        elif m.lastgroup == "open":
+    unterminated string (where :mod:`tomllib` stops too).
+
+    One forward pass: a run of code, then the string or comment that its next character
+    opens, matched whole from just after the opener.  A string that never closes ends the
+    scan, a triple-quoted one included: :mod:`tomllib` refuses the file at that opener
+    (a value cannot start there, and a quoted key cannot be followed by a quote), so nothing
+    after it needs checking.  (Reading an unclosed triple quote as an empty string and a
+    quote instead, and scanning on, would make every later one search to the end of the
+    text again: quadratic.)
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    _Stripped
+    """
+    out: list[str] = []
+    pos, end, visited = 0, len(text), 0
+    while pos < end:
+        m = _CODE.match(text, pos)                  # always matches, possibly empty
+        out.append(m.group())
+        visited += m.end() - pos
+        pos = m.end()
+        if pos == end:
             break
-        else:
-            out.append("\n" * m.group().count("\n"))
-    return "".join(out)
+        opener = text[pos:pos + 3] if text.startswith(('"""', "'''"), pos) else text[pos]
+        body = _BODY[opener].match(text, pos + len(opener))
+        if body is None:                            # an unterminated string: cut here
+            visited += end - pos
+            break
+        visited += body.end() - pos
+        if opener != "#":
+            out.append("\n" * text.count("\n", pos, body.end()))
+            visited += body.end() - pos
+        pos = body.end()
+    return _Stripped("".join(out), visited)
 
 
 def _scan(text: str, source: str, max_keys: int, max_key_parts: int, max_depth: int) -> None:
     """Refuse what would make :mod:`tomllib` expensive; C-speed operations only."""
-    bare = _strip(text)
+    bare = _strip(text).text
 
     def line(pos):
         return bare.count("\n", 0, pos) + 1

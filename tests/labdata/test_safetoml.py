@@ -8,8 +8,10 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from slumplab.labdata.safetoml import TOMLError, load_toml
+from slumplab.labdata.safetoml import TOMLError, _strip, load_toml
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -82,3 +84,60 @@ def test_scene_and_tolerance_files_are_bounded(tmp_path):
     bad.write_text("x = " + "[" * 1000 + "]" * 1000 + "\n")
     with pytest.raises(tolerances.ToleranceError, match="nested more than"):
         tolerances.load(bad)
+
+
+#: A triple quote whose string never closes (its would-be closers are escaped), then a short
+#: string and a backslash, so that a scan reading the opener as an empty string and a quote
+#: meets the next triple quote in code again.
+UNCLOSED = '"""x"\\'
+
+
+@pytest.mark.parametrize("prefix", ["", "a = "])
+def test_unclosed_triple_quotes_are_refused_in_one_pass(prefix):
+    work = {}
+    for kb in (24, 96):
+        text = prefix + UNCLOSED * (kb * 1024 // len(UNCLOSED))
+        with pytest.raises(TOMLError, match=r"^x\.toml.*invalid TOML"):
+            load_toml(text, source="x.toml")
+        work[kb] = _strip(text).visited
+        assert work[kb] <= 2 * len(text)       # every character visited at most twice
+    assert work[96] <= 4.2 * work[24]          # four times the text, four times the work
+
+
+def _reference_strip(text: str) -> str:
+    """The scan as one regular expression over the whole text (quadratic on unclosed triple
+    quotes, so for short texts only): what :func:`_strip` must give."""
+    tokens = re.compile(r"""
+        (?P<plain>[^"'\#]+)
+      | (?P<mlb>\"\"\"(?:[^"\\]|\\.|"(?!""))*\"\"\"(?:"{0,2}))
+      | (?P<mll>'''(?:[^']|'(?!''))*'''(?:'{0,2}))
+      | (?P<open3>\"\"\"|''')
+      | (?P<b>"(?:[^"\\\n]|\\.)*")
+      | (?P<l>'[^'\n]*')
+      | (?P<open>["'])
+      | (?P<comment>\#[^\n]*)
+    """, re.VERBOSE | re.DOTALL)
+    out = []
+    for m in tokens.finditer(text):
+        if m.lastgroup == "plain":
+            out.append(m.group())
+        elif m.lastgroup in ("open", "open3"):
+            break
+        elif m.lastgroup != "comment":
+            out.append("\n" * m.group().count("\n"))
+    return "".join(out)
+
+
+_PIECES = st.sampled_from(['a = ', 'b.c = ', '"""', "'''", '"', "'", '\\', '\n', '#', 'x',
+                           '[t]\n', '{', '}', '1', '"k" = ', ' '])
+
+
+@settings(max_examples=400, deadline=None, derandomize=True)
+@given(st.lists(_PIECES, max_size=14).map("".join))
+def test_the_scan_keeps_what_tomllib_parses_and_cuts_only_where_tomllib_fails(text):
+    got = _strip(text)
+    assert got.text == _reference_strip(text)
+    assert got.visited <= 2 * len(text)
+    if "ZZZ" not in _strip(text + "\nZZZ").text:   # the scan stopped at an unclosed string
+        with pytest.raises(tomllib.TOMLDecodeError):
+            tomllib.loads(text + "\nZZZ = 1")
