@@ -28,6 +28,12 @@ _LONG_DIGITS = re.compile(r"[0-9]{3,}")
 #: any Unicode digit, and :func:`float` reads ``"١٠"`` as 10).
 NUMBER = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
 _QUANTITY = re.compile(rf"\s*({NUMBER})\s*(.*?)\s*", re.ASCII | re.DOTALL)
+#: A leading number as :func:`float` would take it: decimal digits of any script
+#: (``\d`` without ``re.ASCII``), underscores, a point, an exponent.  One that holds a
+#: character :data:`NUMBER` refuses (``"８ kg"``, ``"1_0 kg"``, ``"1٠ kg"``) is refused
+#: whole, not split into a number and the start of a unit.
+_LEADING_NUMBER = re.compile(r"[ \t\n\r\f\v]*[+-]?[\d_.]+(?:[eE][+-]?[\d_]+)?")
+_NOT_ASCII_NUMBER = re.compile(r"[^0-9.eE+\- \t\n\r\f\v]")
 _MAX_UNIT_LEN = 64
 
 
@@ -104,6 +110,10 @@ def parse_quantity(text: str, *, expected: str | None = None,
     """
     if not isinstance(text, str):
         raise ValueError(f"expected a string such as '0.5 kg', got {type(text).__name__}")
+    lead = _LEADING_NUMBER.match(text)
+    if lead and _NOT_ASCII_NUMBER.search(lead.group()):
+        raise ValueError(f"not '<number> <unit>': {text!r} (write the number in ASCII digits "
+                         "0-9, without '_')")
     m = _QUANTITY.fullmatch(text)
     if not m:
         raise ValueError(f"not '<number> <unit>': {text!r}")

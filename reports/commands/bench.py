@@ -10,6 +10,8 @@ import time
 
 from slumplab import paper
 
+from .options import INTEGER, REAL, NumberList
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -19,8 +21,9 @@ def register(sub) -> None:
                     "and mu(I) 24/30 deg, each run to arrest on 1 and 2 threads; and the "
                     "kernel's throughput on a fully wet grid (1 mm film, frictionless, 200 steps).",
     )
-    p.add_argument("--threads", default="1,2", help="thread counts, comma-separated (1,2)")
-    p.add_argument("--repeat", type=int, default=3, help="timed repetitions (median reported)")
+    p.add_argument("--threads", type=NumberList(int), default="1,2",
+                   help="thread counts, comma-separated (1,2)")
+    p.add_argument("--repeat", type=INTEGER, default=3, help="timed repetitions (median reported)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--peer", choices=("pyclaw",), default=None,
                    help="instead, run the same frictionless radial dam break (800 x 480, "
@@ -28,7 +31,7 @@ def register(sub) -> None:
                         "PyClaw (the optional 'peer' extra: clawpack, needs gfortran) and "
                         "compare throughput, time to solution and the answers; slumplab "
                         "uses the largest of --threads, PyClaw runs serially")
-    p.add_argument("--peer-time", type=float, default=None, metavar="SECONDS",
+    p.add_argument("--peer-time", type=REAL, default=None, metavar="SECONDS",
                    help="final time of the --peer workload (default 0.2 s)")
     p.set_defaults(func=run)
 
@@ -65,7 +68,7 @@ def run(args) -> int:
     from slumplab.model import compile_kernels, simulate
     from slumplab.model.solver import kernel_flags, variant_name
 
-    threads = [int(t) for t in args.threads.split(",") if t.strip()]
+    threads = args.threads
     cases = bench_cases()
     wet = wet_scene()
     compile_s = {name: compile_kernels(sc) for name, sc in cases.items()}
@@ -136,7 +139,7 @@ def run_peer(args) -> int:
     from ..cli import UsageError
     from ..peer import PEER_T_FINAL, PeerUnavailable, compare
 
-    threads = max([int(t) for t in args.threads.split(",") if t.strip()] or [2])
+    threads = max(args.threads or [2])
     t_final = PEER_T_FINAL if args.peer_time is None else args.peer_time
     if not (t_final > 0 and math.isfinite(t_final)):
         raise UsageError(f"--peer-time must be a positive number of seconds, got {t_final!r}")

@@ -20,7 +20,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
-from .options import add_cache_options, cache_dir
+from .options import INTEGER, add_cache_options, cache_dir, parse_number
 
 FRICTION_CHOICES = {"coulomb": ("coulomb",), "mui": ("mu_i",), "both": ("coulomb", "mu_i")}
 
@@ -57,10 +57,10 @@ def register(subparsers) -> None:
                         "sample the posterior with emcee (pip install 'slumplab[bayes]') "
                         "from the fit, over the same cached runs, and set its 95 %% "
                         "interval beside the profile one")
-    p.add_argument("--bayes-steps", type=int, metavar="N", default=None,
+    p.add_argument("--bayes-steps", type=INTEGER, metavar="N", default=None,
                    help="with --method bayes: steps per walker (default 300, the first 100 "
                         "discarded as burn-in)")
-    p.add_argument("--bayes-walkers", type=int, metavar="N", default=None,
+    p.add_argument("--bayes-walkers", type=INTEGER, metavar="N", default=None,
                    help="with --method bayes: walkers (default max(8, 4 x parameters))")
     p.add_argument("--per-experiment", action="store_true",
                    help="with several experiments, also fit each alone and list the fits "
@@ -98,13 +98,13 @@ def _parse_bounds(items, laws, free=()) -> dict:
     for item in items:
         name, sep, rng = item.partition("=")
         lo, sep2, hi = rng.partition(":")
-        try:
-            if not (sep and sep2):
-                raise ValueError
-            lo_f, hi_f = float(lo), float(hi)
-        except ValueError:
+        if not (sep and sep2):
             raise UsageError(f"--bounds {item!r}: expected NAME=LO:HI in degrees (I0: "
-                             "plain numbers), e.g. delta=25:35") from None
+                             "plain numbers), e.g. delta=25:35")
+        try:
+            lo_f, hi_f = parse_number(lo), parse_number(hi)
+        except ValueError as exc:
+            raise UsageError(f"--bounds {item!r}: {exc}") from None
         name = name.strip()
         owners = [law for law in laws if name in fitted[law]]
         if not owners:

@@ -9,7 +9,6 @@ problem nothing is written and every problem is printed with file, row and colum
 
 from __future__ import annotations
 
-import argparse
 import os
 
 from slumplab.labdata.ingest import DIGITIZER_COLUMNS, IngestError, ingest
@@ -17,17 +16,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError
 from slumplab.labdata.tables import DEFAULT_MAX_BYTES, MEASUREMENT_KINDS, TableError
 
 from ..cli import UsageError
-
-
-def _positive_bytes(text: str) -> int:
-    """``--max-bytes``: a positive whole number of bytes (argparse turns the error into exit 2)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number of bytes, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1 byte, got {n}")
-    return n
+from .options import Number
 
 
 def register(subparsers) -> None:
@@ -56,7 +45,8 @@ def register(subparsers) -> None:
     p.add_argument("--uncertainty", metavar="VALUE",
                    help="table-wide standard uncertainty of a single file, e.g. \"2 mm\" (applies "
                         "to every column of that dimension)")
-    p.add_argument("--max-bytes", type=_positive_bytes, default=DEFAULT_MAX_BYTES, metavar="N",
+    p.add_argument("--max-bytes", type=Number(int, minimum=1), default=DEFAULT_MAX_BYTES,
+                   metavar="N",
                    help=f"size limit per input file in bytes (default {DEFAULT_MAX_BYTES}; TOML "
                         "files at most 1 MiB)")
     p.set_defaults(func=run)

@@ -1,10 +1,106 @@
-"""Command-line options that several ``slumplab`` commands share."""
+"""Command-line options that several ``slumplab`` commands share.
+
+Every numeric option of every command is read by :class:`Number` (as an argparse ``type``)
+or, inside a structured value such as ``--bounds NAME=LO:HI``, by :func:`parse_number`:
+ASCII digits only.  Python's :func:`int` and :func:`float` would also take other scripts'
+digits (``"٨٠"``, fullwidth ``"８０"``), underscores (``"1_0_0"``) and ``nan``/``inf``.
+Quantities with units go through :func:`slumplab.labdata.units.parse_quantity`, whose number
+follows the same rule.
+"""
 
 from __future__ import annotations
 
+import argparse
+import math
+import re
 from pathlib import Path
 
 from slumplab.validation.cache import ENV_VAR as CACHE_ENV_VAR
+
+#: A whole number: an optional sign and ASCII digits.
+_INTEGER = re.compile(r"[+-]?[0-9]+", re.ASCII)
+#: A decimal number: an optional sign, ASCII digits with an optional decimal point, and an
+#: optional exponent; each part can match only one way, so a failed match stays linear.
+_REAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
+
+
+def parse_number(text: str, kind: type = float) -> int | float:
+    """Read a number written with ASCII digits, or refuse it.
+
+    Parameters
+    ----------
+    text : str
+        The number as typed; spaces and tabs around it are ignored, nothing else is.
+    kind : {float, int}
+        ``int``: an optional sign and digits.  ``float``: also a decimal point and an
+        exponent (``2.5``, ``.5``, ``1e-3``); the value must be finite.
+
+    Returns
+    -------
+    int or float
+
+    Raises
+    ------
+    ValueError
+        With a one-line message that quotes the text (cut to 40 characters).
+    """
+    s = text.strip(" \t")
+    shown = repr(text[:40]) + ("..." if len(text) > 40 else "")
+    if kind is int:
+        if not _INTEGER.fullmatch(s):
+            raise ValueError(f"expected a whole number in ASCII digits (0-9, no '_'), got {shown}")
+        return int(s)
+    if not _REAL.fullmatch(s):
+        raise ValueError(f"expected a number in ASCII digits (0-9, optional sign, '.' and "
+                         f"exponent, no '_'), got {shown}")
+    v = float(s)
+    if not math.isfinite(v):
+        raise ValueError(f"{shown} is not a finite number")
+    return v
+
+
+class Number:
+    """An argparse ``type`` for a numeric option: :func:`parse_number`, then a lower bound.
+
+    A refused value is argparse's usage error: ``argument --nx: <reason>`` and exit code 2.
+
+    Parameters
+    ----------
+    kind : {float, int}
+    minimum : int or float, optional
+        Smallest value accepted.
+    """
+
+    def __init__(self, kind: type = float, minimum: int | float | None = None):
+        self.kind, self.minimum = kind, minimum
+
+    def __call__(self, text: str) -> int | float:
+        try:
+            v = parse_number(text, self.kind)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        if self.minimum is not None and v < self.minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {self.minimum}, got {v}")
+        return v
+
+    def __repr__(self) -> str:
+        return f"Number({self.kind.__name__})"
+
+
+class NumberList(Number):
+    """An argparse ``type`` for a comma-separated list of numbers (``--threads 1,2``);
+    empty items are skipped, each other item is read as by :class:`Number`."""
+
+    def __call__(self, text: str) -> list:
+        return [super(NumberList, self).__call__(t) for t in text.split(",") if t.strip(" \t")]
+
+    def __repr__(self) -> str:
+        return f"NumberList({self.kind.__name__})"
+
+
+#: The two types most options need.
+INTEGER = Number(int)
+REAL = Number(float)
 
 
 def add_cache_options(p) -> None:
@@ -26,4 +122,5 @@ def cache_dir(args) -> Path | None:
     return default_cache_dir()
 
 
-__all__ = ["add_cache_options", "cache_dir"]
+__all__ = ["parse_number", "Number", "NumberList", "INTEGER", "REAL", "add_cache_options",
+           "cache_dir"]

@@ -18,6 +18,8 @@ import numpy as np
 
 from slumplab.reports.cli import UsageError
 
+from .options import INTEGER, REAL
+
 #: CLI option -> SceneRequest key.
 _OPTIONS = ("mass", "h0", "r0", "bulk_density", "slope", "friction", "delta", "delta_s",
             "delta_2", "i0", "grain", "dx", "nx", "ny", "release_x", "t_max", "cfl")
@@ -41,14 +43,14 @@ def register(sub) -> None:
     p.add_argument("--delta", help="Coulomb friction angle (default 30deg)")
     p.add_argument("--delta-s", dest="delta_s", help="mu(I) delta_s (default 24deg)")
     p.add_argument("--delta-2", dest="delta_2", help="mu(I) delta_2 (default 30deg)")
-    p.add_argument("--i0", type=float, help="mu(I) I0 (default 0.3)")
+    p.add_argument("--i0", type=REAL, help="mu(I) I0 (default 0.3)")
     p.add_argument("--grain", help="grain diameter (default 100um)")
     p.add_argument("--dx", help="cell size (default 2.5mm)")
-    p.add_argument("--nx", type=int, help="cells down-slope (default 800)")
-    p.add_argument("--ny", type=int, help="cells across (default 480)")
+    p.add_argument("--nx", type=INTEGER, help="cells down-slope (default 800)")
+    p.add_argument("--ny", type=INTEGER, help="cells across (default 480)")
     p.add_argument("--release-x", dest="release_x", help="column axis from the up-slope edge (0.5m)")
     p.add_argument("--t-max", dest="t_max", help="time limit (default 30s)")
-    p.add_argument("--cfl", type=float, help="Courant number (default 0.45, at most 0.5)")
+    p.add_argument("--cfl", type=REAL, help="Courant number (default 0.45, at most 0.5)")
     p.add_argument("--edge", help="depth that marks the deposit edge (default: one grain)")
     p.add_argument("--max-memory", dest="max_memory",
                    help="refuse a grid whose initial arrays need more than this (default 4GiB)")

@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from ..cli import UsageError
+from .options import INTEGER, parse_number
 
 
 def register(subparsers) -> None:
@@ -49,9 +50,9 @@ def register(subparsers) -> None:
                    help="relative tolerance for the cheapest setting, repeatable (defaults: "
                         "x_d, h_inf, aspect_ratio 0.02; l1_depth 0.01; front 0.05)")
     c.add_argument("--no-effects", action="store_true", help="skip the effect-cost table")
-    c.add_argument("--effect-rounds", type=int, default=3, metavar="N",
+    c.add_argument("--effect-rounds", type=INTEGER, default=3, metavar="N",
                    help="rounds of the effect timing (fastest kept; default 3)")
-    c.add_argument("--threads", type=int, default=1, metavar="N",
+    c.add_argument("--threads", type=INTEGER, default=1, metavar="N",
                    help="numba threads while timing (default 1: reproducible on a shared machine)")
     c.add_argument("--json", action="store_true", help="print the study as JSON")
     c.add_argument("--out", metavar="DIR", help="write CSV, JSON, Markdown and a PNG here")
@@ -68,8 +69,9 @@ def register(subparsers) -> None:
                    help="coarse grids (10 mm), 6 random releases, default scheme only")
     s.add_argument("--cases", metavar="NAMES", help="comma-separated case names ('random' "
                                                     "for the random releases)")
-    s.add_argument("--random", type=int, metavar="N", help="number of random releases")
-    s.add_argument("--threads", type=int, default=1, metavar="N", help="numba threads (default 1)")
+    s.add_argument("--random", type=INTEGER, metavar="N", help="number of random releases")
+    s.add_argument("--threads", type=INTEGER, default=1, metavar="N",
+                   help="numba threads (default 1)")
     s.add_argument("--json", action="store_true", help="print rows and all_clean as JSON")
     s.add_argument("--out", metavar="DIR", help="write CSV, JSON and Markdown here")
     s.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -155,10 +157,12 @@ def _tolerances(specs) -> dict:
         if not sep or name not in METRICS:
             raise UsageError(f"--tolerance {spec!r}: give METRIC=VALUE with METRIC one of "
                              + ", ".join(METRICS))
+        text = value.strip(" \t")
+        percent = text.endswith("%")
         try:
-            v = float(value.strip().rstrip("%")) / (100.0 if value.strip().endswith("%") else 1.0)
-        except ValueError:
-            raise UsageError(f"--tolerance {spec!r}: {value!r} is not a number") from None
+            v = parse_number(text.removesuffix("%")) / (100.0 if percent else 1.0)
+        except ValueError as exc:
+            raise UsageError(f"--tolerance {spec!r}: {exc}") from None
         if not (v > 0 and math.isfinite(v)):
             raise UsageError(f"--tolerance {spec!r}: the tolerance must be positive")
         out[name] = v

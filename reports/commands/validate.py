@@ -22,7 +22,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
-from .options import add_cache_options, cache_dir
+from .options import INTEGER, add_cache_options, cache_dir
 from ..outdir import OutputFolderError, check_replaceable, staged_folder
 
 DEFAULT_OUT_ROOT = Path("slumplab-out")
@@ -59,7 +59,7 @@ def register(subparsers) -> None:
                         "slope, friction parameters, grain size, h0 choice: about 12-18x the "
                         "runs), worth it for a final report; 'none' compares the bare error "
                         "(plus a stated measurement uncertainty)")
-    p.add_argument("--jobs", type=int, metavar="N",
+    p.add_argument("--jobs", type=INTEGER, metavar="N",
                    help="local worker processes (default: os.cpu_count())")
     p.add_argument("--scheduler", metavar="ADDR", help="Dask distributed scheduler address")
     p.add_argument("--resolution", metavar="R", default="standard",

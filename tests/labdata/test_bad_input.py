@@ -123,6 +123,10 @@ CASES = [
     Case("arabic-indic-digits-in-table", _table("perimeter", "x,y\ncm,cm\n١٠,0\n0,-8\n20,0\n"),
          "not a number: '١٠'"),
     Case("fullwidth-digits-in-release", _release(mass="５ kg"), "not '<number> <unit>'"),
+    Case("underscore-in-release-number", _release(mass="1_0 kg"),
+         "not '<number> <unit>': '1_0 kg' (write the number in ASCII digits 0-9, without '_')"),
+    Case("arabic-indic-digit-after-ascii", _release(r0="5٠ cm"),
+         "not '<number> <unit>': '5٠ cm' (write the number in ASCII digits"),
     # value rules
     Case("duplicate-pins",
          _table("profile", "x,y,depth\ncm,cm,mm\n0,0,1\n5,0,2\n0,0,3\n"),

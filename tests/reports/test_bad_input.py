@@ -36,14 +36,15 @@ CASES = [
     # friction parameters
     ("simulate --friction mui --i0 0", "--i0 must be positive", 2),
     ("simulate --friction mui --i0 -1", "--i0 must be positive", 2),
-    ("simulate --friction mui --i0 nan", "--i0 must be finite", 2),
+    ("simulate --friction mui --i0 nan", "argument --i0: expected a number in ASCII digits", 2),
     ("simulate --delta 90deg", "--delta must lie in [0, 90) deg", 2),
     ("simulate --delta 95deg", "--delta must lie in [0, 90) deg", 2),
     ("simulate --friction mui --delta-s 31deg", "--delta-s '31deg' must not exceed --delta-2", 2),
     ("simulate --friction mui --delta-2 95deg", "--delta-2 must lie in [0, 90) deg", 2),
     ("simulate --slope 90deg", "--slope must lie in [0, 90) deg", 2),
     # numbers: integers where integers are required, the Courant limit
-    ("simulate --nx 3.9", "argument --nx: invalid int value: '3.9'", 2),
+    ("simulate --nx 3.9", "argument --nx: expected a whole number in ASCII digits (0-9, no "
+                          "'_'), got '3.9'", 2),
     ("simulate --nx 2", "--nx must be at least 3", 2),
     ("simulate --cfl 0.7", "--cfl must lie in (0, 0.5]", 2),
     ("simulate --friction roe", "argument --friction: invalid choice", 2),
@@ -56,6 +57,22 @@ CASES = [
     ("simulate --slope 2cm", "--slope: '2cm' is not an angle", 2),
     ("simulate --mass 5 parsec", "parsec: cannot read", 2),
     ("simulate --mass 0.5furlongs_per_fortnight", "--mass:", 2),
+    # numbers in ASCII digits only: int() and float() would take other scripts' digits and
+    # underscores.  A line that does not test --nx also carries --nx 2, which the scene check
+    # refuses: the number must be refused before that, by the option's type.
+    ("simulate --nx ８００００ --ny ٨٠٠٠٠", "argument --nx: expected a whole number in ASCII", 2),
+    ("simulate --ny ٨٠٠٠٠ --nx 2", "argument --ny: expected a whole number in ASCII", 2),
+    ("simulate --ny 1_0_0 --nx 2", "argument --ny: expected a whole number in ASCII", 2),
+    ("simulate --cfl ０.4 --nx 2", "argument --cfl: expected a number in ASCII digits", 2),
+    ("simulate --cfl 0.4_5 --nx 2", "argument --cfl: expected a number in ASCII digits", 2),
+    ("simulate --cfl 1e999 --nx 2", "argument --cfl: '1e999' is not a finite number", 2),
+    ("simulate --friction mui --i0 ٠.٣ --nx 2", "argument --i0: expected a number in ASCII", 2),
+    # ... and so do the numbers of quantities
+    ("simulate --mass ５kg", "--mass: not '<number> <unit>': '５kg' (write the number in ASCII "
+                            "digits 0-9, without '_')", 2),
+    ("simulate --dx 1_0mm", "--dx: not '<number> <unit>': '1_0mm' (write the number in ASCII", 2),
+    ("simulate --max-memory ４GiB", "--max-memory: not '<number> <unit>': '４GiB' (write", 2),
+    ("simulate --r0 5٠cm", "--r0: not '<number> <unit>': '5٠cm' (write the number in ASCII", 2),
 ]
 
 
@@ -98,6 +115,57 @@ def test_simulate_refuses_bad_scene_files(text, fragment, code, tmp_path, capsys
     assert got == code, err
     assert fragment in err
     assert "Traceback" not in err
+
+
+#: (command line after ``slumplab``, the option whose number is refused) for the numeric
+#: options of the other commands; refused by the parser, before a command starts.
+PARSER_CASES = [
+    ("validate --jobs ８", "--jobs"),
+    ("validate --jobs 1_0", "--jobs"),
+    ("bench --repeat ３", "--repeat"),
+    ("bench --threads 1,٢", "--threads"),
+    ("bench --peer-time ０.1", "--peer-time"),
+    ("calibrate --experiments x --bayes-steps ３٠٠", "--bayes-steps"),
+    ("calibrate --experiments x --bayes-walkers 1_6", "--bayes-walkers"),
+    ("study cost --effect-rounds ３", "--effect-rounds"),
+    ("study cost --threads ٢", "--threads"),
+    ("study stability --random ٣", "--random"),
+    ("study stability --threads 1_0", "--threads"),
+    ("ingest p.csv --max-bytes １٠٠٠", "--max-bytes"),
+    ("ingest p.csv --max-bytes 1_000", "--max-bytes"),
+]
+
+
+@pytest.mark.parametrize("line,option", PARSER_CASES, ids=[c[0] for c in PARSER_CASES])
+def test_every_numeric_option_takes_ascii_digits_only(line, option, capsys):
+    from slumplab.reports.cli import build_parser
+
+    with pytest.raises(SystemExit) as exc:
+        build_parser().parse_args(line.split())
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    assert f"argument {option}: expected a" in err and "ASCII digits" in err
+
+
+def test_numbers_inside_structured_options_take_ascii_digits_only(monkeypatch, tmp_path,
+                                                                  capsys):
+    import slumplab.validation.studies.cost as cost
+
+    def _ran(*_a, **_k):
+        raise AssertionError("the study ran")
+
+    monkeypatch.setattr(cost, "run_cost_study", _ran)
+    for argv, fragment in (
+            (["calibrate", "--experiments", "x", "--store", str(tmp_path / "none"),
+              "--bounds", "delta=２５:35"], "--bounds 'delta=２５:35': expected a number in ASCII"),
+            (["calibrate", "--experiments", "x", "--store", str(tmp_path / "none"),
+              "--bounds", "delta=25:3_5"], "--bounds 'delta=25:3_5': expected a number in ASCII"),
+            (["study", "cost", "--tolerance", "x_d=２%"], "--tolerance 'x_d=２%': expected a "
+                                                         "number in ASCII"),
+            (["study", "cost", "--tolerance", "x_d=0.0_2"], "--tolerance 'x_d=0.0_2': expected")):
+        got, err = _run(argv, capsys)
+        assert got == 2, (argv, err)
+        assert fragment in err, (argv, err)
 
 
 def test_a_missing_scene_file_and_an_unwritable_out_folder(tmp_path, capsys):
