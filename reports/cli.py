@@ -2,9 +2,11 @@
 
 Each subcommand lives in :mod:`reports.commands` as a module with a ``register(subparsers)``
 function that adds its parser and sets ``func`` (a callable taking the parsed namespace
-and returning an exit code).  Exit codes: 0 success, 1 a gated check failed (or an
-unexpected internal error: one line, the traceback only with ``--debug``), 2 a usage or
-input error (a message, never a traceback).
+and returning an exit code).  Exit codes (:data:`EXIT_CODES`, also in ``--help``): 0
+success, 1 a check failed (a gated comparison of ``validate``, for one), 2 a usage or input
+error (a message, never a traceback), 3 an unexpected internal error (one line, the traceback
+only with ``--debug``), so that a CI job can tell a crash from a failed gate; 130 when
+interrupted.
 """
 
 from __future__ import annotations
@@ -12,10 +14,36 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import textwrap
 import traceback
 
 #: Subcommand modules under :mod:`reports.commands`, in the order ``--help`` lists them.
 COMMANDS = ("simulate", "bench", "catalog", "ingest", "validate", "study", "calibrate")
+
+
+#: Exit code of an unexpected internal error (a bug, not the user's input).
+EXIT_INTERNAL_ERROR = 3
+
+#: Every exit code of ``slumplab`` and what it means (the ``--help`` epilog lists them).
+EXIT_CODES = {
+    0: "success",
+    1: "a check failed: a gated comparison (validate), a store file that no longer "
+       "matches its manifest (catalog --check), a case not clean (study stability), a "
+       "failed run (simulate)",
+    2: "a usage or input error: a message, never a traceback",
+    EXIT_INTERNAL_ERROR: "an internal error (a bug): one line, the traceback with --debug",
+    130: "interrupted",
+}
+
+
+def _epilog() -> str:
+    """The ``--help`` epilog: :data:`EXIT_CODES`, one wrapped entry per code."""
+    width = max(len(str(code)) for code in EXIT_CODES)
+    lines = ["exit codes:"]
+    for code, what in EXIT_CODES.items():
+        lines += textwrap.wrap(what, 78, initial_indent=f"  {code:>{width}}  ",
+                               subsequent_indent=" " * (width + 4))
+    return "\n".join(lines)
 
 
 class UsageError(Exception):
@@ -26,6 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="slumplab",
         description="Granular slumps on slopes: lab data, shallow-layer model, validation.",
+        epilog=_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--debug", action="store_true",
                         help="print the full traceback of an unexpected internal error")
@@ -67,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"slumplab {args.command}: internal error: {type(exc).__name__}: "
               f"{_one_line(exc)} (run 'slumplab --debug {args.command} ...' for the "
               "traceback)", file=sys.stderr)
-        return 1
+        return EXIT_INTERNAL_ERROR
 
 
 if __name__ == "__main__":  # pragma: no cover

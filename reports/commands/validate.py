@@ -7,7 +7,8 @@ the ``standard`` resolution (5 mm), writes ``results.csv``, ``results.json``,
 ``$SLUMPLAB_CACHE`` move it; see :func:`slumplab.validation.cache.default_cache_dir`), shared
 by every working folder.  The output folder is written under a temporary name and renamed
 when complete (:mod:`slumplab.reports.outdir`).  Exit codes: 0 when every gated comparison
-passes, 1 when one fails, 2 for a usage or input error.
+passes, 1 when one fails, 2 for a usage or input error, 3 for an internal error (see
+:data:`slumplab.reports.cli.EXIT_CODES`).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def register(subparsers) -> None:
                     "modelling claims (reproduction) and every experiment with measurements "
                     "against its tolerances (validation); write CSV, JSON, JUnit XML, HTML "
                     "and Markdown into one folder. Exit 0 if every gated comparison passes, "
-                    "1 if one fails, 2 on a usage or input error.")
+                    "1 if one fails, 2 on a usage or input error, 3 on an internal error.")
     p.add_argument("--store", metavar="DIR", help=f"user store folder (default: ${ENV_VAR})")
     p.add_argument("--out", metavar="DIR",
                    help="output folder (default ./slumplab-out/validate-<timestamp>); an "

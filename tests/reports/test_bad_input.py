@@ -2,7 +2,8 @@
 
 Every case here is refused before the solver allocates or runs anything, so the module is
 fast.  A user-facing failure is exit 2 with a message on stderr and never a traceback; an
-unexpected internal error is exit 1 with one line (the traceback only under ``--debug``).
+unexpected internal error is exit 3 with one line (the traceback only under ``--debug``),
+distinct from 1, a failed check.
 """
 
 from __future__ import annotations
@@ -182,18 +183,49 @@ def _boom(*_a, **_k):
     raise RuntimeError("boom\nsecond line")
 
 
-def test_an_internal_error_is_one_line_and_exit_1(monkeypatch, capsys):
+def test_an_internal_error_is_one_line_and_exit_3(monkeypatch, capsys):
     import slumplab.model
 
     monkeypatch.setattr(slumplab.model, "simulate", _boom)
     argv = ["simulate", "--dx", "20mm", "--nx", "100", "--ny", "60"]
     got, err = _run(argv, capsys)
-    assert got == 1
+    assert got == 3
     assert err.strip().count("\n") == 0
     assert "internal error: RuntimeError: boom second line" in err and "--debug" in err
     assert "Traceback" not in err
     got, err = _run(["--debug", *argv], capsys)
-    assert got == 1 and "Traceback" in err and "RuntimeError: boom" in err
+    assert got == 3 and "Traceback" in err and "RuntimeError: boom" in err
+
+
+@pytest.mark.parametrize("command", ["validate", "ingest", "calibrate"])
+def test_a_crash_in_any_command_exits_3_not_1(command, monkeypatch, tmp_path, capsys):
+    import importlib
+
+    module = importlib.import_module(f"slumplab.reports.commands.{command}")
+    monkeypatch.setattr(module, "run", _boom)       # what register() hands to argparse
+    argv = {"validate": ["validate"], "ingest": ["ingest", str(tmp_path)],
+            "calibrate": ["calibrate", "--experiments", "x"]}[command]
+    got, err = _run(argv, capsys)
+    assert got == 3, err
+    assert f"slumplab {command}: internal error: RuntimeError: boom" in err
+
+
+def test_the_exit_codes_are_in_the_help_and_the_readme(capsys):
+    from pathlib import Path
+
+    from slumplab.reports.cli import EXIT_CODES
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    assert "exit codes:" in out
+    for code in (0, 1, 2, 3):
+        assert f"  {code}  " in out and code in EXIT_CODES
+    assert "internal error" in out.split("  3  ")[1]
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    commands = readme.split("## Commands", 1)[1].split("\n## ", 1)[0]
+    assert "| 3 | an internal error" in commands
+    assert all(f"| {code} |" in commands for code in (0, 1, 2))
 
 
 def test_the_installed_command_exits_2_without_a_traceback():
