@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import pint
 
 from .records import Release
+from .schema import echo
 
 #: Relative difference above which two values of one quantity are reported.
 DEFAULT_RTOL = 0.01
@@ -203,7 +204,7 @@ def check_release(release: Release, material: dict | None = None,
         if d is not None and not math.isnan(d.m):
             w = _compare(eid, "grain_diameter", release.grain_diameter.m_as("micrometer"),
                          "release grain diameter", d.m_as("micrometer"),
-                         f"mean diameter of material {release.material!r}", "micrometer", rtol)
+                         f"mean diameter of material {echo(release.material)}", "micrometer", rtol)
             out += [w] if w else []
         rho_g = material.get("grain_density")
         if rho_g is not None and not math.isnan(rho_g.m):

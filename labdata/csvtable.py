@@ -30,7 +30,8 @@ from .columns import is_pint, magnitudes, quantity_series
 from .nomenclature import COLUMNS, TEXT, canonical_name
 from .rules import check_table
 from .safeio import atomic_write_bytes, decode_bytes, has_control, read_limited
-from .schema import DEFAULT_MAX_BYTES, KINDS, UNCERTAINTY_SUFFIX, Problem, TableError
+from .schema import (DEFAULT_MAX_BYTES, KINDS, UNCERTAINTY_SUFFIX, Problem, TableError,
+                     echo)
 from .units import NUMBER, format_unit, nonfinite_in_si, parse_unit
 
 _NUM = re.compile(rf"\s*{NUMBER}\s*", re.ASCII)
@@ -57,7 +58,7 @@ def number_problem(cell: str, nullable: bool = False) -> str:
                 else "NaN is not allowed")
     if s.lower().lstrip("+-") in {"inf", "infinity"}:
         return "not a finite number"
-    return f"not a number: {s[:40]!r}"
+    return f"not a number: {echo(s)}"
 
 
 def si_problems(values, unit, column: str, rows, filename: str) -> list[Problem]:
@@ -146,8 +147,9 @@ def parse_table(text: str, kind: str, *, filename: str = "<table>",
         base = (c or raw.strip()).removesuffix(UNCERTAINTY_SUFFIX)
         if (c or raw.strip()).endswith(UNCERTAINTY_SUFFIX) and base not in spec.columns:
             problems.append(Problem(filename, name_line, raw.strip(),
-                                    f"uncertainty column for {base!r}, which a {kind} table does "
-                                    f"not have (its columns: {', '.join(spec.required)})"))
+                                    f"uncertainty column for {echo(base)}, which a {kind} "
+                                    f"table does not have (its columns: "
+                                    f"{', '.join(spec.required)})"))
             c = None
         elif c is None:
             problems.append(Problem(filename, name_line, raw.strip(),
@@ -181,7 +183,8 @@ def parse_table(text: str, kind: str, *, filename: str = "<table>",
         if col.kind == TEXT:
             if cell:
                 problems.append(Problem(filename, unit_line, c,
-                                        f"text column must have an empty unit cell, found {cell!r}"))
+                                        "text column must have an empty unit cell, found "
+                                        f"{echo(cell)}"))
             continue
         if not cell:
             problems.append(Problem(filename, unit_line, c,

@@ -12,7 +12,7 @@ from .columns import quantity_series
 from .csvtable import ParsedTable, number_problem, parse_number, si_problems
 from .nomenclature import COLUMNS
 from .rules import check_table
-from .schema import KINDS, Problem
+from .schema import KINDS, Problem, echo
 from .units import dimension_text, parse_quantity, parse_unit
 
 #: Digitiser column names by kind (X axis first); profile needs a fixed y (or x).
@@ -72,7 +72,8 @@ def parse_digitizer(text: str, kind: str, *, x_unit: str | None, y_unit: str | N
     units = {}
     if len(cols) != 2 or len(set(cols)) != 2:
         problems.append(Problem(filename, None, None,
-                                f"a digitiser export has two columns; got names {list(cols)}"))
+                                "a digitiser export has two columns; got names "
+                                f"{echo(list(cols))}"))
         return ParsedTable(None, problems, [], ())
     for name, u, opt in ((cols[0], x_unit, "x_unit"), (cols[1], y_unit, "y_unit")):
         if name not in spec.columns:
@@ -112,7 +113,7 @@ def parse_digitizer(text: str, kind: str, *, x_unit: str | None, y_unit: str | N
             continue
         if not COLUMNS[name].accepts(q.units):
             problems.append(Problem(filename, None, name,
-                                    f"fixed value {v!r} has the wrong dimension; "
+                                    f"fixed value {echo(v)} has the wrong dimension; "
                                     f"expected {COLUMNS[name].expected()}"))
             continue
         fixed_q[name] = q

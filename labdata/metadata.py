@@ -22,7 +22,7 @@ from .safeio import decode_bytes, has_control, link_problem, read_limited
 from .safetoml import DEFAULT_MAX_BYTES as TOML_MAX_BYTES
 from .safetoml import TOMLError, load_toml
 from .schema import (EXPERIMENT_ID, H0_SOURCES, KINDS, MEASUREMENT_KINDS, SAFE_FILENAME,
-                     UNCERTAINTY_SUFFIX, Problem, name_problem)
+                     UNCERTAINTY_SUFFIX, Problem, echo, name_problem, shorten)
 from .units import dimension_text, parse_quantity
 
 METADATA = "experiment.toml"
@@ -143,7 +143,7 @@ def _release_frame(rel: dict, eid: str, label: str, problems: list[Problem]) -> 
         if not isinstance(v, str):
             problems.append(Problem(label, None, where,
                                     f"give a number with its unit as a string, e.g. "
-                                    f"\"{v} {col.unit}\"" if isinstance(v, (int, float))
+                                    f"\"{shorten(v)} {col.unit}\"" if isinstance(v, (int, float))
                                     else f"must be a string like \"1 {col.unit}\""))
             continue
         q = _quantity(v, label, where, problems, hint=col.unit)
@@ -157,7 +157,8 @@ def _release_frame(rel: dict, eid: str, label: str, problems: list[Problem]) -> 
     src = cols.get("h0_source", [None])[0]
     if src is not None and src not in H0_SOURCES:
         problems.append(Problem(label, None, "release.h0_source",
-                                f"unknown h0_source {src!r} (one of {', '.join(H0_SOURCES)})"))
+                                f"unknown h0_source {echo(src)} (one of "
+                                f"{', '.join(H0_SOURCES)})"))
     if len(problems) > n_before:
         return None
     frame = pd.DataFrame({c: cols[c] for c in KINDS["releases"].columns if c in cols})
@@ -199,7 +200,7 @@ def _digitizer_options(spec: dict, inp: Input, label: str, where: str, problems)
     if fmt is not None:
         if fmt not in _FORMATS:
             problems.append(Problem(label, None, f"{where}.format",
-                                    f"unknown format {fmt!r} (one of {', '.join(_FORMATS)})"))
+                                    f"unknown format {echo(fmt)} (one of {', '.join(_FORMATS)})"))
             ok = False
         else:
             inp.fmt = fmt
@@ -296,18 +297,20 @@ def _table_uncertainty(inp: Input, problems: list[Problem]) -> None:
     for col, text in items.items():
         where = key if col is None else f"{key}.{col}"
         if col is not None and col not in spec.required:
-            problems.append(Problem(label, None, where, f"uncertainty for {col!r}, which a "
+            problems.append(Problem(label, None, where, f"uncertainty for {echo(col)}, which a "
                                     f"{inp.kind} table does not have (its columns: {listed})"))
             continue
         q = _quantity(text, label, where, problems, hint=COLUMNS[col or spec.required[-1]].unit)
         if q is None:
             continue
         if q.magnitude < 0:
-            problems.append(Problem(label, None, where, f"an uncertainty must be >= 0, got {text!r}"))
+            problems.append(Problem(label, None, where,
+                                    f"an uncertainty must be >= 0, got {echo(text)}"))
             continue
         targets = [c for c in ([col] if col else spec.required) if COLUMNS[c].accepts(q.units)]
         if not targets:
-            problems.append(Problem(label, None, where, f"{text!r} is {dimension_text(q.units)}; "
+            problems.append(Problem(label, None, where,
+                                    f"{echo(text)} is {dimension_text(q.units)}; "
                                     f"no {'such ' if col else ''}column of a {inp.kind} table has "
                                     f"that dimension (its columns: {listed})"))
             continue
@@ -429,7 +432,8 @@ def plan_file(path: Path, *, kind, experiment, fmt, x_unit, y_unit, columns, fix
             continue
         if k in opts and opts[k] != v:
             problems.append(Problem(str(sidecar), None, k,
-                                    f"sidecar says {opts[k]!r} but the command line says {v!r}"))
+                                    f"sidecar says {echo(opts[k])} but the command line says "
+                                    f"{echo(v)}"))
         opts[k] = v
     eid = opts.get("experiment")
     if eid is None:
@@ -450,7 +454,8 @@ def plan_file(path: Path, *, kind, experiment, fmt, x_unit, y_unit, columns, fix
         return plan
     if k not in MEASUREMENT_KINDS:
         problems.append(Problem(label, None, "kind",
-                                f"unknown table kind {k!r} (one of {', '.join(MEASUREMENT_KINDS)})"))
+                                f"unknown table kind {echo(k)} (one of "
+                                f"{', '.join(MEASUREMENT_KINDS)})"))
         return plan
     inp = Input(k, path, label, options=("--uncertainty" if uncertainty is not None
                                          else str(sidecar or label), "uncertainty"))

@@ -34,7 +34,7 @@ from .columns import quantity_series
 from .csvtable import format_table, parse_table, read_table
 from .rules import check_table
 from .safeio import atomic_write_bytes, decode_bytes, read_limited
-from .schema import EXPERIMENT_ID, KINDS, TableError, format_problems, name_problem
+from .schema import EXPERIMENT_ID, KINDS, TableError, echo, format_problems, name_problem
 from .storefiles import verify_manifest
 
 SECTION = "friction_sets"
@@ -135,7 +135,7 @@ def load_saved_set(store, name: str) -> SavedSet:
         if name not in folders:
             have = ", ".join(sorted(folders)) or "none"
             where = store.root if store.root is not None else "(no user store given)"
-            raise SavedSetError(f"unknown friction parameter set {name!r} in store {where} "
+            raise SavedSetError(f"unknown friction parameter set {echo(name)} in store {where} "
                                 f"(saved sets: {have})")
         folder = folders[name]
         bad = verify_manifest(folder)

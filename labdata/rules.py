@@ -12,7 +12,7 @@ from .geometry import polygon_self_intersections
 from .nomenclature import COLUMNS
 from .schema import (CLAIM_COMPARISONS, CLAIM_DIRECTIONS, CLAIM_FRICTION_MODELS,
                      DEFAULT_H0_SOURCE, EXPERIMENT_ID, FRICTION_MODELS, H0_SOURCES, KINDS,
-                     Problem, name_problem)
+                     Problem, echo, name_problem)
 from .units import format_number as _n
 
 
@@ -77,7 +77,8 @@ def check_table(frame: pd.DataFrame, kind: str, *, filename: str = "<table>",
                 p(i, "experiment_id", why)
             key = eid.casefold()
             if key in seen:
-                p(i, "experiment_id", f"duplicate experiment id {eid!r} (also row {rows[seen[key]]})")
+                p(i, "experiment_id",
+                  f"duplicate experiment id {echo(eid)} (also row {rows[seen[key]]})")
             else:
                 seen[key] = i
         for i, mat in enumerate(texts("material")):
@@ -97,7 +98,8 @@ def check_table(frame: pd.DataFrame, kind: str, *, filename: str = "<table>",
                 if src == "":
                     continue
                 if src not in H0_SOURCES:
-                    p(i, "h0_source", f"unknown h0_source {src!r} (one of {', '.join(H0_SOURCES)})")
+                    p(i, "h0_source",
+                      f"unknown h0_source {echo(src)} (one of {', '.join(H0_SOURCES)})")
                 elif src == "measured" and ("h0" not in frame or math.isnan(mags("h0", "m")[i])):
                     p(i, "h0_source", "h0_source is 'measured' but h0 is missing")
                 elif src == "stated_aspect_ratio" and (
@@ -154,16 +156,17 @@ def check_table(frame: pd.DataFrame, kind: str, *, filename: str = "<table>",
         for col, allowed in vocab.items():
             for i, v in enumerate(texts(col)):
                 if v not in allowed:
-                    p(i, col, f"unknown value {v!r} (one of {', '.join(allowed)})")
+                    p(i, col, f"unknown value {echo(v)} (one of {', '.join(allowed)})")
         seen_ids: dict[str, int] = {}
         for i, cid in enumerate(texts("claim_id")):
             if cid in seen_ids:
-                p(i, "claim_id", f"duplicate claim id {cid!r}")
+                p(i, "claim_id", f"duplicate claim id {echo(cid)}")
             seen_ids[cid] = i
     elif kind in ("friction_sets", "best_fits"):
         for i, fm in enumerate(texts("friction_model")):
             if fm not in FRICTION_MODELS:
-                p(i, "friction_model", f"unknown friction model {fm!r} (one of {FRICTION_MODELS})")
+                p(i, "friction_model",
+                  f"unknown friction model {echo(fm)} (one of {FRICTION_MODELS})")
     return frame, problems, notes
 
 

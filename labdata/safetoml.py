@@ -25,6 +25,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .schema import MAX_ECHO, shorten
+
 DEFAULT_MAX_BYTES = 1 << 20
 DEFAULT_MAX_KEYS = 10_000
 DEFAULT_MAX_KEY_PARTS = 32
@@ -80,6 +82,9 @@ class TOMLError(tomllib.TOMLDecodeError):
         where = f"{source}, line {line}" if line is not None else source
         super().__init__(f"{where}: {reason}")
 
+
+#: The end of a :mod:`tomllib` message: where it stopped.
+_POSITION = re.compile(r" \(at (?:line (\d+), column \d+|end of document)\)")
 
 #: Every byte but the key syntax ``. = , [ ] { }`` and newline (deleted before the dot count).
 _NOT_KEY_SYNTAX = bytes(b for b in range(256) if b not in b".=,[]{}\n")
@@ -216,8 +221,14 @@ def load_toml(data, *, source: str | None = None, max_bytes: int = DEFAULT_MAX_B
     try:
         return tomllib.loads(data)
     except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"line (\d+)", str(exc))
-        raise TOMLError(source, int(m.group(1)) if m else None, f"invalid TOML: {exc}") from None
+        # tomllib's message may quote a key in full; its position comes last
+        msg = str(exc)
+        cut = msg.rfind(" (at ")
+        at = _POSITION.fullmatch(msg, cut) if cut >= 0 else None
+        head, tail = (msg[:cut], msg[cut:]) if at else (msg, "")
+        line = int(at.group(1)) if at and at.group(1) else None
+        raise TOMLError(source, line, f"invalid TOML: {shorten(head, 2 * MAX_ECHO)}{tail}") \
+            from None
     except RecursionError:  # the scan bounds nesting; this is the last line of defence
         raise TOMLError(source, None, "nested too deeply to parse") from None
 

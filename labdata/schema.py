@@ -3,6 +3,11 @@
 A *problem* is one thing wrong with an input, with the file, row and column it concerns;
 readers collect every problem they find and raise them together (:class:`TableError`), and
 a message lists at most :data:`MAX_REPORTED` of them followed by a count of the rest.
+
+Messages are bounded: a name or value from the input is echoed through :func:`shorten` or
+:func:`echo` (at most :data:`MAX_ECHO` characters of it, then how many were left off), and a
+problem's line is at most :data:`MAX_LINE` characters, so a message of problems is at most
+``MAX_REPORTED + 1`` such lines whatever the input holds.
 """
 
 from __future__ import annotations
@@ -15,6 +20,12 @@ DEFAULT_MAX_BYTES = 20 * 1024 * 1024
 
 #: How many problems a message lists before "... and N more".
 MAX_REPORTED = 50
+
+#: Characters of a user-supplied name or value that a message echoes (:func:`shorten`).
+MAX_ECHO = 80
+
+#: Characters of one problem's line at most (:meth:`Problem.__str__`).
+MAX_LINE = 1000
 
 #: Experiment identifiers: safe as a folder name on every common filesystem (matched with
 #: :func:`re.fullmatch`, so a trailing newline is refused; see :func:`name_problem`).
@@ -43,6 +54,63 @@ CLAIM_FRICTION_MODELS = ("coulomb", "mu_i", "both", "unspecified", "best_fit")
 UNCERTAINTY_SUFFIX = "_uncertainty"
 
 
+def _as_text(value, convert=repr) -> str:
+    """``value`` itself if a string, else ``convert(value)``; an integer too long for
+    :func:`str` (``sys.get_int_max_str_digits``; a hexadecimal TOML integer can be) or a
+    container holding one is named by its type."""
+    if isinstance(value, str):
+        return value
+    try:
+        return convert(value)
+    except ValueError:
+        return f"<{type(value).__name__} too long to print>"
+
+
+def shorten(text, limit: int = MAX_ECHO) -> str:
+    """``text`` as a message echoes it: at most ``limit`` characters, then ``…(+N chars)``.
+
+    Parameters
+    ----------
+    text : object
+        A name or value from the input (a column name, a TOML key, a cell); anything but a
+        string is converted with :func:`str`.
+    limit : int
+        Characters kept.
+
+    Returns
+    -------
+    str
+        ``text`` itself when it is short enough.
+    """
+    text = _as_text(text, str)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}…(+{len(text) - limit} chars)"
+
+
+def echo(value, limit: int = MAX_ECHO) -> str:
+    """A user-supplied value quoted in a message: its :func:`repr`, cut as :func:`shorten` cuts.
+
+    A string is cut before it is quoted, so that its quotes stay in place
+    (``'abc'…(+N chars)``); anything else (a list or table from a TOML file) after.
+
+    Parameters
+    ----------
+    value : object
+    limit : int
+        Characters of the value kept.
+
+    Returns
+    -------
+    str
+    """
+    if isinstance(value, str):
+        if len(value) <= limit:
+            return repr(value)
+        return f"{value[:limit]!r}…(+{len(value) - limit} chars)"
+    return shorten(_as_text(value), limit)
+
+
 def name_problem(name: str, pattern: re.Pattern = EXPERIMENT_ID, what: str = "name") -> str | None:
     """Why ``name`` is not a safe folder or file name, or None when it is.
 
@@ -65,12 +133,13 @@ def name_problem(name: str, pattern: re.Pattern = EXPERIMENT_ID, what: str = "na
     """
     if not isinstance(name, str) or pattern.fullmatch(name) is None:
         n = 64 if pattern is EXPERIMENT_ID else 128
-        return (f"unsafe {what} {name!r} (allowed: letters, digits, '_', '.', '-', starting with "
-                f"a letter or digit, at most {n} characters)")
+        return (f"unsafe {what} {echo(name)} (allowed: letters, digits, '_', '.', '-', "
+                f"starting with a letter or digit, at most {n} characters)")
     if name.endswith("."):
-        return f"unsafe {what} {name!r}: it must not end with '.'"
+        return f"unsafe {what} {echo(name)}: it must not end with '.'"
     if name.split(".", 1)[0].casefold() in WINDOWS_RESERVED:
-        return f"unsafe {what} {name!r}: {name.split('.', 1)[0]!r} is a device name reserved on Windows"
+        return (f"unsafe {what} {echo(name)}: {echo(name.split('.', 1)[0])} is a device name "
+                "reserved on Windows")
     return None
 
 
@@ -87,6 +156,9 @@ class Problem:
     column : str or None
         Column name (or TOML key); None if the whole row or file is concerned.
     message : str
+
+    Its line (``str(problem)``) echoes at most :data:`MAX_ECHO` characters of the column
+    and is at most :data:`MAX_LINE` characters long (then ``…(+N chars)``).
     """
 
     file: str
@@ -99,8 +171,8 @@ class Problem:
         if self.row is not None:
             where += f", row {self.row}"
         if self.column is not None:
-            where += f", column '{self.column}'"
-        return f"{where}: {self.message}"
+            where += f", column '{shorten(self.column)}'"
+        return shorten(f"{where}: {self.message}", MAX_LINE)
 
 
 def format_problems(problems, limit: int = MAX_REPORTED, indent: str = "") -> list[str]:
@@ -233,5 +305,6 @@ __all__ = [
     "Problem", "TableError", "TableKind", "KINDS", "MEASUREMENT_KINDS", "EXPERIMENT_ID",
     "SAFE_FILENAME", "WINDOWS_RESERVED", "H0_SOURCES", "DEFAULT_H0_SOURCE", "FRICTION_MODELS",
     "CLAIM_COMPARISONS", "CLAIM_DIRECTIONS", "CLAIM_FRICTION_MODELS", "DEFAULT_MAX_BYTES",
-    "MAX_REPORTED", "UNCERTAINTY_SUFFIX", "name_problem", "format_problems",
+    "MAX_REPORTED", "MAX_ECHO", "MAX_LINE", "UNCERTAINTY_SUFFIX", "name_problem",
+    "format_problems", "shorten", "echo",
 ]

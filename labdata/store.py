@@ -60,7 +60,7 @@ from .columns import to_storage_units as _to_canonical
 from .csvtable import read_table
 from .nomenclature import COLUMNS
 from .records import Release
-from .schema import KINDS, MEASUREMENT_KINDS, name_problem
+from .schema import KINDS, MEASUREMENT_KINDS, echo, name_problem
 from .storefiles import (MANIFEST, UNCERTAINTY_FILE, read_uncertainty_file, sha256_file,
                          verify_manifest, with_uncertainty, write_manifest)
 
@@ -306,7 +306,7 @@ class Store:
             return f"bundled:{d.name}"
         if self._user_release(exp_id) is not None:
             return "user"
-        raise StoreError(f"unknown experiment {exp_id!r}")
+        raise StoreError(f"unknown experiment {echo(exp_id)}")
 
     # ------------------------------------------------------------------ releases
     def _release_frame(self, exp_id: str) -> tuple[pd.DataFrame, str]:
@@ -316,7 +316,7 @@ class Store:
                 return hit, f"bundled:{d.name}"
         frame = self._user_release(exp_id)
         if frame is None:
-            raise StoreError(f"unknown experiment {exp_id!r}")
+            raise StoreError(f"unknown experiment {echo(exp_id)}")
         return frame, "user"
 
     @_locked_read

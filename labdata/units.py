@@ -17,6 +17,8 @@ import numpy as np
 import pint
 import pint_pandas
 
+from .schema import echo, shorten
+
 ureg = pint.UnitRegistry()
 pint_pandas.PintType.ureg = ureg
 Q_ = ureg.Quantity
@@ -112,25 +114,26 @@ def parse_quantity(text: str, *, expected: str | None = None,
         raise ValueError(f"expected a string such as '0.5 kg', got {type(text).__name__}")
     lead = _LEADING_NUMBER.match(text)
     if lead and _NOT_ASCII_NUMBER.search(lead.group()):
-        raise ValueError(f"not '<number> <unit>': {text!r} (write the number in ASCII digits "
-                         "0-9, without '_')")
+        raise ValueError(f"not '<number> <unit>': {echo(text)} (write the number in ASCII "
+                         "digits 0-9, without '_')")
     m = _QUANTITY.fullmatch(text)
     if not m:
-        raise ValueError(f"not '<number> <unit>': {text!r}")
+        raise ValueError(f"not '<number> <unit>': {echo(text)}")
     value = float(m.group(1))
     if not math.isfinite(value):
-        raise ValueError(f"not a finite number: {text!r}")
+        raise ValueError(f"not a finite number: {echo(text)}")
     if not m.group(2):
         example = hint or expected or "<unit>"
-        raise ValueError(f"no unit in {text!r} (write e.g. '{m.group(1)} {example}')")
+        raise ValueError(f"no unit in {echo(text)} (write e.g. '{shorten(m.group(1))} "
+                         f"{example}')")
     q = Q_(value, parse_unit(m.group(2)))
     if expected is not None:
         want = parse_unit(expected)
         if q.units.dimensionality != want.dimensionality:
-            raise ValueError(f"{text!r} is {dimension_text(q.units)}; expected "
-                             f"{dimension_text(want)} (e.g. '{m.group(1)} {expected}')")
+            raise ValueError(f"{echo(text)} is {dimension_text(q.units)}; expected "
+                             f"{dimension_text(want)} (e.g. '{shorten(m.group(1))} {expected}')")
     if not math.isfinite(q.to_base_units().magnitude):
-        raise ValueError(f"{text!r} is not a finite number in SI units "
+        raise ValueError(f"{echo(text)} is not a finite number in SI units "
                          f"({format_unit(q.to_base_units().units)})")
     return q
 

@@ -16,6 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from slumplab.labdata.schema import echo
 from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
@@ -99,17 +100,17 @@ def _parse_bounds(items, laws, free=()) -> dict:
         name, sep, rng = item.partition("=")
         lo, sep2, hi = rng.partition(":")
         if not (sep and sep2):
-            raise UsageError(f"--bounds {item!r}: expected NAME=LO:HI in degrees (I0: "
+            raise UsageError(f"--bounds {echo(item)}: expected NAME=LO:HI in degrees (I0: "
                              "plain numbers), e.g. delta=25:35")
         try:
             lo_f, hi_f = parse_number(lo), parse_number(hi)
         except ValueError as exc:
-            raise UsageError(f"--bounds {item!r}: {exc}") from None
+            raise UsageError(f"--bounds {echo(item)}: {exc}") from None
         name = name.strip()
         owners = [law for law in laws if name in fitted[law]]
         if not owners:
-            raise UsageError(f"--bounds {item!r}: {name!r} is not a parameter of the fitted "
-                             f"law(s) ({', '.join(n for l in laws for n in fitted[l])})")
+            raise UsageError(f"--bounds {echo(item)}: {echo(name)} is not a parameter of the "
+                             f"fitted law(s) ({', '.join(n for l in laws for n in fitted[l])})")
         for law in owners:
             out.setdefault(law, {})[name] = (lo_f, hi_f)
     return out

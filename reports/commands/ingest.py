@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 
 from slumplab.labdata.ingest import DIGITIZER_COLUMNS, IngestError, ingest
+from slumplab.labdata.schema import echo
 from slumplab.labdata.store import ENV_VAR, StoreError
 from slumplab.labdata.tables import DEFAULT_MAX_BYTES, MEASUREMENT_KINDS, TableError
 
@@ -62,7 +63,7 @@ def run(args) -> int:
         for item in args.fixed:
             name, sep, value = item.partition("=")
             if not sep or not name.strip():
-                raise UsageError(f"--fixed {item!r}: expected NAME=VALUE, e.g. y=\"0 cm\"")
+                raise UsageError(f"--fixed {echo(item)}: expected NAME=VALUE, e.g. y=\"0 cm\"")
             fixed[name.strip()] = value.strip()
     columns = tuple(c.strip() for c in args.columns.split(",")) if args.columns else None
     try:

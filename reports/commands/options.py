@@ -15,6 +15,7 @@ import math
 import re
 from pathlib import Path
 
+from slumplab.labdata.schema import echo
 from slumplab.validation.cache import ENV_VAR as CACHE_ENV_VAR
 
 #: A whole number: an optional sign and ASCII digits.
@@ -42,10 +43,11 @@ def parse_number(text: str, kind: type = float) -> int | float:
     Raises
     ------
     ValueError
-        With a one-line message that quotes the text (cut to 40 characters).
+        With a one-line message that quotes the text (cut by
+        :func:`slumplab.labdata.schema.echo`).
     """
     s = text.strip(" \t")
-    shown = repr(text[:40]) + ("..." if len(text) > 40 else "")
+    shown = echo(text)
     if kind is int:
         if not _INTEGER.fullmatch(s):
             raise ValueError(f"expected a whole number in ASCII digits (0-9, no '_'), got {shown}")

@@ -19,6 +19,8 @@ import math
 import sys
 from pathlib import Path
 
+from slumplab.labdata.schema import echo
+
 from ..cli import UsageError
 from .options import INTEGER, parse_number
 
@@ -155,16 +157,16 @@ def _tolerances(specs) -> dict:
         name, sep, value = spec.partition("=")
         name = name.strip()
         if not sep or name not in METRICS:
-            raise UsageError(f"--tolerance {spec!r}: give METRIC=VALUE with METRIC one of "
+            raise UsageError(f"--tolerance {echo(spec)}: give METRIC=VALUE with METRIC one of "
                              + ", ".join(METRICS))
         text = value.strip(" \t")
         percent = text.endswith("%")
         try:
             v = parse_number(text.removesuffix("%")) / (100.0 if percent else 1.0)
         except ValueError as exc:
-            raise UsageError(f"--tolerance {spec!r}: {exc}") from None
+            raise UsageError(f"--tolerance {echo(spec)}: {exc}") from None
         if not (v > 0 and math.isfinite(v)):
-            raise UsageError(f"--tolerance {spec!r}: the tolerance must be positive")
+            raise UsageError(f"--tolerance {echo(spec)}: the tolerance must be positive")
         out[name] = v
     return out
 

@@ -82,6 +82,15 @@ def _single(text: bytes, *extra: str):
     return build
 
 
+def _hex_mass(tmp):
+    """A mass given as a TOML integer too long for str() (hexadecimal: tomllib reads it)."""
+    src = make_experiment(tmp / "e", tables=PERIM_ONLY)
+    toml = (src / "experiment.toml").read_text().replace('mass = "0.5 kg"',
+                                                         "mass = 0x" + "f" * 5000)
+    (src / "experiment.toml").write_text(toml)
+    return [str(src)]
+
+
 @dataclass(frozen=True)
 class Case:
     name: str
@@ -140,6 +149,9 @@ CASES = [
          "name row has 1000000 cells"),
     Case("error-list-capped",
          _table("perimeter", "x,y\ncm,cm\n" + "a,b\n" * 100), "... and 150 more"),
+    Case("toml-integer-too-long-to-print", _hex_mass,
+         "column 'release.mass': give a number with its unit as a string, e.g. "
+         "\"<int too long to print> kg\""),
     # file content described for what it is
     Case("empty-file", _table("perimeter", b""), "empty file (no rows)"),
     Case("utf16-file", _table("perimeter", codecs.BOM_UTF16_LE + PERIMETER.encode("utf-16-le")),
@@ -207,3 +219,45 @@ def test_max_bytes_must_be_positive(value, tmp_path, capsys):
     assert exc.value.code == 2
     assert "--max-bytes" in capsys.readouterr().err
     assert not (tmp_path / "s").exists()
+
+
+# --------------------------------------------------------------------------- bounded messages
+LONG_NAMES = (",".join(f"c{i}" + "n" * 40_000 for i in range(150)) + "\n"
+              + ",".join(["cm"] * 150) + "\n1\n")
+KEY = "k" * ((1 << 20) - 400)          # with the rest of experiment.toml, just under 1 MiB
+
+
+def _long_experiment_id(tmp):
+    (tmp / "perimeter.csv").write_text(PERIMETER)
+    return [str(tmp / "perimeter.csv"), "--experiment", "e" * 100_000]
+
+
+@pytest.mark.parametrize("build, names, limit", [
+    (_table("perimeter", LONG_NAMES), "e/perimeter.csv, row 1, column 'c0nnn", 20_000),
+    (_toml_extra(f"{KEY} = 1\n"), "e/experiment.toml, column 'tables.kkk", 4_000),
+    (_toml_extra(f'[tables.front]\nfile = "{KEY[:500_000]}"\n'), "unsafe file name 'kkk", 4_000),
+    (_toml_extra(f"[{KEY[:400_000]}]\n[{KEY[:400_000]}]\n"), "Cannot declare ('kkk", 4_000),
+    (_long_experiment_id, "unsafe experiment id 'eee", 4_000),
+], ids=["150-column-names-of-40-KB", "toml-key-of-1-MiB", "toml-file-name-of-500-KB",
+        "toml-table-header-of-400-KB-twice", "experiment-id-of-100-KB"])
+def test_echoed_names_and_values_are_cut_and_the_message_bounded(build, names, limit,
+                                                                 tmp_path, capsys):
+    argv = _strip_tables_line(build(tmp_path), tmp_path)
+    code = main(["ingest", *argv, "--store", str(tmp_path / "store")])
+    err = capsys.readouterr().err
+    assert code == 2, err[:2000]
+    assert names in err, err[:2000]                 # still says which file and what
+    assert "…(+" in err and " chars)" in err        # and that something was left off
+    assert len(err) < limit, err[:2000]
+
+
+def test_one_cutting_function_bounds_every_problem_line():
+    from slumplab.labdata.schema import MAX_LINE, Problem, TableError, echo, shorten
+
+    assert shorten("a" * 100) == "a" * 80 + "…(+20 chars)" and shorten("a" * 80) == "a" * 80
+    assert echo("b" * 81) == repr("b" * 80) + "…(+1 chars)" and echo("ok") == "'ok'"
+    assert echo(["x"] * 1000).startswith("['x', ") and echo(["x"] * 1000).endswith(" chars)")
+    line = str(Problem("f.csv", 3, "c" * 10_000, "m" * 10_000))
+    assert line.startswith("f.csv, row 3, column '" + "c" * 80 + "…(+9920 chars)': mmm")
+    assert len(line) <= MAX_LINE + len("…(+99999 chars)")
+    assert len(str(TableError([Problem("f.csv", None, None, "m" * 10**6)] * 500))) < 60_000

@@ -141,3 +141,16 @@ def test_the_scan_keeps_what_tomllib_parses_and_cuts_only_where_tomllib_fails(te
     if "ZZZ" not in _strip(text + "\nZZZ").text:   # the scan stopped at an unclosed string
         with pytest.raises(tomllib.TOMLDecodeError):
             tomllib.loads(text + "\nZZZ = 1")
+
+
+def test_an_error_names_the_line_where_tomllib_stopped_and_cuts_the_key_it_quotes():
+    with pytest.raises(TOMLError) as exc:
+        load_toml('["line 99"]\n["line 99"]\n', source="x.toml")   # a key that reads "line 99"
+    assert exc.value.line == 2 and str(exc.value).startswith("x.toml, line 2: invalid TOML")
+    key = "k" * 400_000
+    with pytest.raises(TOMLError) as exc:
+        load_toml(f"[{key}]\n[{key}]\n", source="x.toml")
+    message = str(exc.value)
+    assert exc.value.line == 2 and len(message) < 1000
+    assert "Cannot declare ('kkk" in message and "…(+" in message
+    assert message.endswith("(at line 2, column 400002)")
