@@ -19,7 +19,10 @@ import math
 import sys
 from pathlib import Path
 
+from slumplab.labdata.schema import echo
+
 from ..cli import UsageError
+from .options import INTEGER, parse_number
 
 
 def register(subparsers) -> None:
@@ -46,7 +49,7 @@ def register(subparsers) -> None:
     c.add_argument("--schemes", metavar="OPTS",
                    help="comma-separated scheme options, e.g. hllc-o1,hll-o1 (default: every "
                         "scheme x order the solver offers)")
-    c.add_argument("--order", type=int, choices=(1, 2),
+    c.add_argument("--order", type=INTEGER, choices=(1, 2),
                    help="run only the scheme options of this spatial order (default both)")
     c.add_argument("--reference", metavar="DX",
                    help="cell size of the paper releases' reference runs (HLLC, order 2; "
@@ -56,9 +59,9 @@ def register(subparsers) -> None:
                         "x_d, x_up, y_inf, h_inf, aspect_ratio 0.02; l1_depth 0.01; "
                         "front 0.05)")
     c.add_argument("--no-effects", action="store_true", help="skip the effect-cost table")
-    c.add_argument("--effect-rounds", type=int, default=3, metavar="N",
+    c.add_argument("--effect-rounds", type=INTEGER, default=3, metavar="N",
                    help="rounds of the effect timing (fastest kept; default 3)")
-    c.add_argument("--threads", type=int, default=1, metavar="N",
+    c.add_argument("--threads", type=INTEGER, default=1, metavar="N",
                    help="numba threads while timing (default 1: reproducible on a shared machine)")
     c.add_argument("--json", action="store_true", help="print the study as JSON")
     c.add_argument("--out", metavar="DIR", help="write CSV, JSON, Markdown and a PNG here")
@@ -75,9 +78,10 @@ def register(subparsers) -> None:
                    help="coarse grids (10 mm), 6 random releases, default scheme only")
     s.add_argument("--cases", metavar="NAMES", help="comma-separated case names ('random' "
                                                     "for the random releases)")
-    s.add_argument("--random", type=int, metavar="N", help="number of random releases")
-    s.add_argument("--threads", type=int, default=1, metavar="N", help="numba threads (default 1)")
-    s.add_argument("--order", type=int, choices=(1, 2),
+    s.add_argument("--random", type=INTEGER, metavar="N", help="number of random releases")
+    s.add_argument("--threads", type=INTEGER, default=1, metavar="N",
+                   help="numba threads (default 1)")
+    s.add_argument("--order", type=INTEGER, choices=(1, 2),
                    help="run only the scheme options of this spatial order (default: the "
                         "preset's, order 1 for --quick, both for the full study)")
     s.add_argument("--json", action="store_true", help="print rows and all_clean as JSON")
@@ -163,14 +167,16 @@ def _tolerances(specs) -> dict:
         name, sep, value = spec.partition("=")
         name = name.strip()
         if not sep or name not in METRICS:
-            raise UsageError(f"--tolerance {spec!r}: give METRIC=VALUE with METRIC one of "
+            raise UsageError(f"--tolerance {echo(spec)}: give METRIC=VALUE with METRIC one of "
                              + ", ".join(METRICS))
+        text = value.strip(" \t")
+        percent = text.endswith("%")
         try:
-            v = float(value.strip().rstrip("%")) / (100.0 if value.strip().endswith("%") else 1.0)
-        except ValueError:
-            raise UsageError(f"--tolerance {spec!r}: {value!r} is not a number") from None
+            v = parse_number(text.removesuffix("%")) / (100.0 if percent else 1.0)
+        except ValueError as exc:
+            raise UsageError(f"--tolerance {echo(spec)}: {exc}") from None
         if not (v > 0 and math.isfinite(v)):
-            raise UsageError(f"--tolerance {spec!r}: the tolerance must be positive")
+            raise UsageError(f"--tolerance {echo(spec)}: the tolerance must be positive")
         out[name] = v
     return out
 

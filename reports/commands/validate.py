@@ -7,7 +7,8 @@ the ``standard`` resolution (5 mm), writes ``results.csv``, ``results.json``,
 ``$SLUMPLAB_CACHE`` move it; see :func:`slumplab.validation.cache.default_cache_dir`), shared
 by every working folder.  The output folder is written under a temporary name and renamed
 when complete (:mod:`slumplab.reports.outdir`).  Exit codes: 0 when every gated comparison
-passes, 1 when one fails, 2 for a usage or input error.
+passes, 1 when one fails, 2 for a usage or input error, 3 for an internal error (see
+:data:`slumplab.reports.cli.EXIT_CODES`).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
-from .options import add_cache_options, add_order_option, cache_dir
+from .options import INTEGER, REAL, add_cache_options, add_order_option, cache_dir
 from ..outdir import OutputFolderError, check_replaceable, staged_folder
 
 DEFAULT_OUT_ROOT = Path("slumplab-out")
@@ -37,7 +38,7 @@ def register(subparsers) -> None:
                     "modelling claims (reproduction) and every experiment with measurements "
                     "against its tolerances (validation); write CSV, JSON, JUnit XML, HTML "
                     "and Markdown into one folder. Exit 0 if every gated comparison passes, "
-                    "1 if one fails, 2 on a usage or input error.")
+                    "1 if one fails, 2 on a usage or input error, 3 on an internal error.")
     p.add_argument("--store", metavar="DIR", help=f"user store folder (default: ${ENV_VAR})")
     p.add_argument("--out", metavar="DIR",
                    help="output folder (default ./slumplab-out/validate-<timestamp>); an "
@@ -58,7 +59,7 @@ def register(subparsers) -> None:
                         "(mass, r0, density, slope, friction parameters, grain size, h0 "
                         "choice), worth it for a final report; 'none' compares the bare "
                         "error of the dx answer (plus a stated measurement uncertainty)")
-    p.add_argument("--jobs", type=int, metavar="N",
+    p.add_argument("--jobs", type=INTEGER, metavar="N",
                    help="local worker processes (default: os.cpu_count())")
     p.add_argument("--scheduler", metavar="ADDR", help="Dask distributed scheduler address")
     add_order_option(p, 2, "the validation tier's runs (the reproduction tier keeps the "
@@ -68,7 +69,7 @@ def register(subparsers) -> None:
                         "size with its unit, e.g. 4mm; with --uncertainty numerical or full "
                         "the verdicts judge the runs at half this size.  What each costs and "
                         "buys: 'slumplab study cost'")
-    p.add_argument("--accuracy", metavar="F", type=float,
+    p.add_argument("--accuracy", metavar="F", type=REAL,
                    help="accuracy mode: halve each case's cell size (rerunning its grid "
                         "study) until the numerical band k u_num is at most F times the "
                         "tolerance for every comparison with a measurement, within --budget; "
