@@ -9,7 +9,8 @@ Every number a report shows is computed and formatted here, once (cells are form
 A document is::
 
     Document
-      title, meta: [(label, text)]      header lines (resolution, gate, runs, ...)
+      title, meta: [(label, text)]      header lines (resolution, gate, verdict, runs, ...)
+      verdict: dict                     what gates and what fails (verdict_summary)
       sections: [Section]               the first is ``summary``: the counts per tier
         Section(key, title, blocks)     blocks: Paragraph, Table, Figure or a nested Section
 
@@ -31,9 +32,11 @@ Build the document, then append or insert sections before rendering::
     doc.section("validation").blocks.append(Figure("extra plot", png_base64))
     page = render_html(doc)
 
-:meth:`Document.section` finds a section by its key (``summary``, ``failures`` (only when a gated
-comparison fails), ``verification``, ``reproduction``, ``validation``, ``claims``, ``cost``, ``stability`` are
-the built-in sections).  Keys are stable; titles are free text.  A new column of the
+:meth:`Document.section` finds a section by its key (``summary``, ``failures`` (only when a
+comparison fails the gate), ``gated_inconclusive`` (only when the gate names an inconclusive
+comparison that does not gate), ``ungated_failures`` (only when a check the gate does not take
+fails), ``verification``, ``reproduction``, ``validation``, ``claims``, ``cost``, ``stability``
+are the built-in sections).  Keys are stable; titles are free text.  A new column of the
 summary (a new verdict) is one entry in the head and rows of the ``summary`` table in
 :func:`build_document`, and every writer shows it.
 """
@@ -119,6 +122,7 @@ class Document:
     sections: list = field(default_factory=list)
     exit_code: int = 0
     runs: dict = field(default_factory=dict)
+    verdict: dict = field(default_factory=dict)
 
     @property
     def summary(self) -> Table:
@@ -150,9 +154,77 @@ def _rows_table(rows, verdict_col=6, **kw):
     if not rows:
         return Paragraph("No comparisons (tier not run).")
     return Table(["case", "metric", "predicted", "reference", "error", "tolerance", "verdict",
-                  "reason"],
+                  "gated", "reason"],
                  [[r.case_id, r.metric, r.predicted, r.measured, r.error, r.tolerance,
-                   r.verdict, r.reason] for r in rows], verdict_col=verdict_col, **kw)
+                   r.verdict, r.gated, r.reason] for r in rows], verdict_col=verdict_col, **kw)
+
+
+def _plural(n: int, one: str, many: str | None = None) -> str:
+    return f"{n} {one if n == 1 else (many or one + 's')}"
+
+
+def _per_tier(rows) -> str:
+    n = {t: sum(r.tier == t for r in rows) for t in TIERS}
+    return ", ".join(f"{t} {k}" for t, k in n.items() if k)
+
+
+def verdict_text(verdict: dict) -> str:
+    """One sentence of a run's verdict: the exit code, the comparisons that fail the gate,
+    the inconclusive ones it names, and the failing checks it does not take.
+
+    Parameters
+    ----------
+    verdict : dict
+        :func:`slumplab.validation.rows.verdict_summary` of the run.
+    """
+    v = verdict
+    if v["exit_code"]:
+        n = v["gated_fail"]
+        parts = [f"exit code 1: {_plural(n, 'gated comparison')} "
+                 f"{'fails' if n == 1 else 'fail'}"]
+    else:
+        parts = ["exit code 0: every gated comparison passes"]
+    if v["inconclusive"]:
+        parts.append(f"{_plural(v['inconclusive'], 'comparison')} the gate names "
+                     f"{'is' if v['inconclusive'] == 1 else 'are'} inconclusive (they gate "
+                     "only when --gate names 'inconclusive')")
+    if v["ungated_fail"]:
+        parts.append(f"{_plural(v['ungated_fail'], 'check')} outside the gate "
+                     f"{'fails' if v['ungated_fail'] == 1 else 'fail'}")
+    return "; ".join(parts)
+
+
+def _gate_sections(result, verdict) -> list:
+    """The sections of the comparisons behind the verdict (see the module docstring)."""
+    from slumplab.validation.rows import Gate, verdict_rows
+
+    groups = verdict_rows(result.rows, verdict["gate"])
+    head = ["tier", "case", "metric", "verdict", "predicted", "reference", "error",
+            "tolerance"]
+
+    def cells(r):
+        return [r.tier, r.case_id, r.metric, r.verdict, r.predicted, r.measured, r.error,
+                r.tolerance]
+
+    out = []
+    if groups["gated_fail"]:
+        out.append(Section("failures", "Gated failures", [
+            Table(head, [cells(r) for r in groups["gated_fail"]], verdict_col=3)]))
+    if groups["inconclusive"]:
+        out.append(Section("gated_inconclusive", "Inconclusive comparisons in the gate", [
+            Table(head, [cells(r) for r in groups["inconclusive"]], verdict_col=3),
+            Paragraph("The uncertainty band straddles the tolerance: neither a pass nor a "
+                      "fail. These do not set the exit code unless --gate names "
+                      "'inconclusive'; each reason says what would decide it.", note=True)]))
+    if groups["ungated_fail"]:
+        g = Gate(verdict["gate"])
+        out.append(Section("ungated_failures", "Failing checks that do not gate", [
+            Table(head + ["why not gated"],
+                  [cells(r) + [g.why_not(r)] for r in groups["ungated_fail"]], verdict_col=3),
+            Paragraph(f"Failing, but outside the gate ({verdict['gate']}): they do not set the "
+                      "exit code, and junit.xml lists them as skipped with this reason. "
+                      f"By tier: {_per_tier(groups['ungated_fail'])}.", note=True)]))
+    return out
 
 
 def _validation_table(rows, **kw):
@@ -187,10 +259,9 @@ def build_document(result, *, figures=None, meta=None, cost=None, stability=None
     figures = figures or {}
     s = result.summary
     n = run_counts(result)
-    ok = result.exit_code == 0
+    verdict = result.verdict
     head = [("Resolution", result.resolution.describe()),
-            ("Gate", f"{result.gate} - exit code {result.exit_code} ("
-                     f"{'every gated comparison passes' if ok else 'a gated comparison fails'})"),
+            ("Gate", verdict["gate"]), ("Verdict", verdict_text(verdict)),
             ("Tolerances", result.tolerance_source), ("Parameter sets", result.selection),
             ("Store", result.store),
             ("Runs", f"{n['runs']} ({n['cached']} from the cache, {n['computed']} computed), "
@@ -206,18 +277,11 @@ def build_document(result, *, figures=None, meta=None, cost=None, stability=None
                     [[t, s[t]["pass"], s[t]["fail"], s[t].get("inconclusive", 0),
                       s[t]["not measured"], s[t]["not yet"], s[t]["gated"], s[t]["gated_fail"]]
                      for t in TIERS])
-    doc = Document(title, head, exit_code=result.exit_code, runs=n, sections=[
-        Section("summary", "Summary", [summary, Paragraph(
-            "'not measured' and 'not yet' are never a pass and never gate; 'inconclusive' is "
-            "never a pass and gates only when --gate names 'inconclusive'.", note=True)])])
-    failed = [r for r in result.rows
-              if r.gated and r.verdict in ("fail", "inconclusive")]
-    if failed:
-        doc.sections.append(Section("failures", "Gated failures", [
-            Table(["tier", "case", "metric", "verdict", "predicted", "reference", "error",
-                   "tolerance"],
-                  [[r.tier, r.case_id, r.metric, r.verdict, r.predicted, r.measured, r.error,
-                    r.tolerance] for r in failed])]))
+    doc = Document(title, head, exit_code=verdict["exit_code"], runs=n, verdict=verdict)
+    doc.sections.append(Section("summary", "Summary", [summary, Paragraph(
+        "'not measured' and 'not yet' are never a pass and never gate; 'inconclusive' is "
+        "never a pass and gates only when --gate names 'inconclusive'.", note=True)]))
+    doc.sections += _gate_sections(result, verdict)
     doc.sections.append(Section("verification", "Verification", [
         _rows_table([r for r in result.rows if r.tier == "verification"])]))
     rep = Section("reproduction", "Reproduction", [
@@ -345,25 +409,55 @@ def stability_study_section(study: dict) -> Section:
 
 
 # --------------------------------------------------------------------------- console
-def render_console(doc: Document) -> str:
-    """The console summary: header, counts per tier, runs, gated failures (plain text)."""
+#: How many comparisons of each kind the console names before it counts the rest.
+CONSOLE_NAMED = 5
+
+
+def _section_table(doc: Document, key: str) -> Table | None:
+    try:
+        return next(b for b in doc.section(key).blocks if isinstance(b, Table))
+    except (KeyError, StopIteration):
+        return None
+
+
+def render_console(doc: Document, named: int = CONSOLE_NAMED) -> str:
+    """The console summary: header, counts per tier, runs and the verdict (plain text).
+
+    Every comparison that fails the gate is a ``FAIL`` line and every inconclusive one the
+    gate names an ``INCONCLUSIVE`` line, the first ``named`` of each, then a count of the
+    rest; the failing checks outside the gate are counted (the report lists them).
+    """
     meta = dict(doc.meta)
     lines = [f"{doc.title}: {meta.get('Resolution', '')}; gate: {meta.get('Gate', '')}"]
     head = doc.summary.head
     for r in doc.summary.text_rows():
         lines.append(f"  {r[0]:<13} " + "  ".join(f"{h} {v:>4}" for h, v in zip(head[1:], r[1:])))
     lines.append(f"  runs: {meta.get('Runs', '')}")
-    try:
-        fails = doc.section("failures").blocks[0]
-    except KeyError:
-        fails = None
-    if fails is not None:
-        for r in fails.text_rows():
-            lines.append("  FAIL " + " ".join(r[:3]) + ": " + ", ".join(
-                f"{h} {v}" for h, v in zip(fails.head[3:], r[3:])))
+    if "Verdict" in meta:
+        lines.append(f"  {meta['Verdict']}")
+    for key, word, what in (("failures", "FAIL", "failing"),
+                            ("gated_inconclusive", "INCONCLUSIVE", "inconclusive")):
+        table = _section_table(doc, key)
+        if table is None:
+            continue
+        rows = table.text_rows()
+        for r in rows[:named]:
+            lines.append(f"  {word} " + " ".join(r[:3]) + ": " + ", ".join(
+                f"{h} {v}" for h, v in zip(table.head[3:], r[3:])))
+        if len(rows) > named:
+            lines.append(f"  ... and {len(rows) - named} more {what} (see the report)")
+    table = _section_table(doc, "ungated_failures")
+    if table is not None:
+        rows = table.text_rows()
+        tiers = {t: sum(r[0] == t for r in rows) for t in TIERS}
+        names = "; ".join(" ".join(r[:3]) for r in rows[:named])
+        more = f"; and {len(rows) - named} more" if len(rows) > named else ""
+        lines.append(f"  not gated: {_plural(len(rows), 'failing check')} ("
+                     + ", ".join(f"{t} {k}" for t, k in tiers.items() if k)
+                     + f"; skipped in junit.xml): {names}{more}")
     return "\n".join(lines)
 
 
 __all__ = ["Document", "Section", "Paragraph", "Table", "Figure", "cell_text", "run_counts",
            "build_document", "cost_study_section", "stability_study_section",
-           "render_console"]
+           "verdict_text", "render_console", "CONSOLE_NAMED"]

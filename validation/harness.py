@@ -24,7 +24,7 @@ from .edges import edge_study
 from .engine import Progress, run_scenes
 from .results import HarnessResult, write_results
 from .rows import (COLUMNS, DEFAULT_GATE, TIERS, VERDICTS, HarnessError, Row, apply_gate,
-                   make_row, parse_gate, summarize)
+                   gate_in_force, make_row, parse_gate, summarize)
 from .units import measurement_uncertainties_si, stated_input_uncertainties
 from .validation_tier import (EDGE_GRAINS, EDGE_H0, edge_summary, error_matrix,
                               validation_rows)
@@ -60,7 +60,8 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
         Default: the bundled file.
     gate : str, optional
         ``--gate`` text (default ``verification,validation``; add ``inconclusive`` to make
-        inconclusive rows gate).
+        inconclusive rows gate).  The result's ``gate`` is the gate in force: only the
+        tiers that ran (:func:`~validation.rows.gate_in_force`).
     n_jobs, scheduler
         See :func:`run_scenes`.
     selection : {"default", "full"}
@@ -169,7 +170,7 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
         timing={"total_s": time.monotonic() - t0, "runs_s": t_runs,
                 "compile_s": sweep_timing["compile_s"],
                 "solver_wall_s": float(sum(r.wall_time for r in computed))},
-        gate=DEFAULT_GATE if gate is None else gate, tolerance_source=tol.source,
+        gate=gate_in_force(gate, tiers), tolerance_source=tol.source,
         selection=selection, store=str(store.root) if store.root else "(bundled only)",
         uncertainty=uncertainty)
 

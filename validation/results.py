@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from .cases import Resolution
-from .rows import COLUMNS, DEFAULT_GATE, gate_fails
+from .rows import COLUMNS, DEFAULT_GATE, gate_fails, verdict_summary
+
 
 @dataclass
 class HarnessResult:
@@ -43,9 +44,17 @@ class HarnessResult:
         rows gate, is inconclusive)."""
         return 1 if any(gate_fails(r) for r in self.rows) else 0
 
+    @property
+    def verdict(self) -> dict:
+        """What gates and what fails (:func:`~validation.rows.verdict_summary` of the rows
+        under the gate in force); every output states the verdict from it."""
+        return verdict_summary(self.rows, self.gate)
+
     def to_json(self) -> dict:
+        """The content of ``results.json``; its ``summary`` holds the counts per tier and,
+        under ``gate``, :attr:`verdict`."""
         return {
-            "summary": self.summary, "exit_code": self.exit_code,
+            "summary": {**self.summary, "gate": self.verdict}, "exit_code": self.exit_code,
             "resolution": {"name": self.resolution.name, "dx_m": self.resolution.dx,
                            "grid": list(self.resolution.grid),
                            "description": self.resolution.describe()},

@@ -156,22 +156,164 @@ def parse_gate(spec: str | None, case_ids, experiment_ids) -> tuple[set, list, b
     return tiers, patterns, inconclusive
 
 
+def _covers(r: Row, tiers, patterns) -> bool:
+    """Whether the gate's tiers or case/experiment patterns name a row."""
+    return r.tier in tiers or any(
+        fnmatch.fnmatchcase(r.case_id, p) or fnmatch.fnmatchcase(r.experiment_id, p)
+        for p in patterns)
+
+
 def apply_gate(rows: list[Row], tiers: set, patterns: list, inconclusive: bool = False) -> None:
     """Mark the rows that gate: pass/fail rows (and inconclusive ones when asked) of the
     gated tiers or matching cases."""
     gating = ("pass", "fail", "inconclusive") if inconclusive else ("pass", "fail")
     for r in rows:
-        if r.verdict not in gating:
-            r.gated = False
-            continue
-        r.gated = r.tier in tiers or any(
-            fnmatch.fnmatchcase(r.case_id, p) or fnmatch.fnmatchcase(r.experiment_id, p)
-            for p in patterns)
+        r.gated = r.verdict in gating and _covers(r, tiers, patterns)
 
 
 def gate_fails(r: Row) -> bool:
     """Whether a row fails the gate (gated and not a pass)."""
     return r.gated and r.verdict in ("fail", "inconclusive")
+
+
+def gate_in_force(spec: str | None, tiers_run=TIERS) -> str:
+    """The ``--gate`` text as it applies to a run of some tiers.
+
+    Parameters
+    ----------
+    spec : str or None
+        ``--gate`` text (None: :data:`DEFAULT_GATE`), already checked by :func:`parse_gate`.
+    tiers_run : iterable of str
+        The tiers that ran.
+
+    Returns
+    -------
+    str
+        The tiers that ran and gate (``all`` spelled out), then the case patterns, then
+        ``inconclusive`` when it was named; ``none`` when nothing can gate.
+    """
+    g = Gate(DEFAULT_GATE if spec is None else spec)
+    tiers, patterns = g.tiers & set(tiers_run), g.patterns
+    if not tiers and not patterns:
+        return "none"
+    return ",".join([t for t in TIERS if t in tiers] + patterns
+                    + ([GATE_INCONCLUSIVE] if g.inconclusive else []))
+
+
+@dataclass(frozen=True)
+class Gate:
+    """A gate read back from its text (as :func:`gate_in_force` writes it).
+
+    The rows' ``gated`` flags (set by :func:`apply_gate`) decide the exit code; a gate
+    read back explains them: which rows it names and why a row does not gate.
+
+    Parameters
+    ----------
+    text : str
+        ``--gate`` text; its tokens are not checked against the cases (see
+        :func:`parse_gate` for that).
+    """
+
+    text: str = DEFAULT_GATE
+
+    @property
+    def tiers(self) -> set:
+        """The gated tiers."""
+        tokens = self._tokens()
+        return set(TIERS) if "all" in tokens else {t for t in tokens if t in TIERS}
+
+    @property
+    def patterns(self) -> list:
+        """The case/experiment patterns."""
+        return [t for t in self._tokens()
+                if t not in TIERS and t not in ("all", "none", GATE_INCONCLUSIVE)]
+
+    @property
+    def inconclusive(self) -> bool:
+        """Whether inconclusive rows gate."""
+        return GATE_INCONCLUSIVE in self._tokens()
+
+    def _tokens(self) -> list:
+        return [t.strip() for t in (self.text or "none").split(",") if t.strip()]
+
+    def covers(self, r: Row) -> bool:
+        """Whether the gate names the row's tier, case or experiment (whatever its
+        verdict)."""
+        return _covers(r, self.tiers, self.patterns)
+
+    def why_not(self, r: Row) -> str:
+        """Why a row does not gate: '' for a gated row, else one phrase."""
+        if r.gated:
+            return ""
+        if r.verdict in ("not measured", "not yet"):
+            return f"'{r.verdict}' never gates"
+        if self.covers(r):
+            return (f"inconclusive comparisons gate only when --gate names "
+                    f"'{GATE_INCONCLUSIVE}' (gate: {self.text})")
+        if self.patterns:
+            return (f"neither the {r.tier} tier nor case {r.case_id} is in the gate "
+                    f"({self.text})")
+        return f"the {r.tier} tier is not in the gate ({self.text})"
+
+
+def row_label(r: Row) -> str:
+    """The short name of a comparison: tier, case and metric."""
+    return " ".join(x for x in (r.tier, r.case_id, r.metric) if x)
+
+
+def verdict_rows(rows: list[Row], gate: str = DEFAULT_GATE) -> dict:
+    """The comparisons behind a run's verdict, in three groups.
+
+    Parameters
+    ----------
+    rows : list of Row
+        Rows marked by :func:`apply_gate`.
+    gate : str
+        The gate in force (:func:`gate_in_force`).
+
+    Returns
+    -------
+    dict of str to list of Row
+        ``gated_fail``: the rows that fail the gate (:func:`gate_fails`: a gated fail, and
+        a gated inconclusive when inconclusive rows gate); ``inconclusive``: the
+        inconclusive rows the gate names that do not gate; ``ungated_fail``: the failing
+        rows the gate does not take.
+    """
+    g = Gate(gate)
+    return {"gated_fail": [r for r in rows if gate_fails(r)],
+            "inconclusive": [r for r in rows if r.verdict == "inconclusive" and not r.gated
+                             and g.covers(r)],
+            "ungated_fail": [r for r in rows if r.verdict == "fail" and not r.gated]}
+
+
+def verdict_summary(rows: list[Row], gate: str = DEFAULT_GATE) -> dict:
+    """The verdict of a run: the exit code and the comparisons behind it.
+
+    Every output (results.json, JUnit, the report, the terminal) states what gates from
+    this one account.
+
+    Parameters
+    ----------
+    rows : list of Row
+        Rows marked by :func:`apply_gate`.
+    gate : str
+        The gate in force (:func:`gate_in_force`).
+
+    Returns
+    -------
+    dict
+        ``gate`` (the text), ``exit_code`` (1 when a row fails the gate, else 0),
+        ``gated`` (how many rows gate), and for each group of :func:`verdict_rows` its
+        count under its name and the :func:`row_label` of each of its rows under
+        ``<name>_rows``.
+    """
+    groups = verdict_rows(rows, gate)
+    out = {"gate": gate, "exit_code": 1 if groups["gated_fail"] else 0,
+           "gated": sum(r.gated for r in rows)}
+    for k, rs in groups.items():
+        out[k] = len(rs)
+        out[f"{k}_rows"] = [row_label(r) for r in rs]
+    return out
 
 
 def summarize(rows: list[Row]) -> dict:
@@ -188,5 +330,6 @@ def summarize(rows: list[Row]) -> dict:
 
 
 __all__ = ["TIERS", "VERDICTS", "DEFAULT_GATE", "COLUMNS", "UNCERTAINTY_COLUMNS",
-           "GATE_INCONCLUSIVE", "HarnessError", "Row", "make_row", "parse_gate", "apply_gate",
-           "gate_fails", "summarize"]
+           "GATE_INCONCLUSIVE", "HarnessError", "Row", "Gate", "make_row", "parse_gate",
+           "apply_gate", "gate_fails", "gate_in_force", "row_label", "verdict_rows",
+           "verdict_summary", "summarize"]

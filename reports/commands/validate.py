@@ -164,7 +164,7 @@ def run(args) -> int:
     try:
         with staged_folder(out, OUTPUT_FILES) as tmp:
             write_results(result, tmp)
-            write_junit(result.rows, tmp / "junit.xml")
+            write_junit(result.rows, tmp / "junit.xml", gate=result.gate)
             (tmp / "report.html").write_text(render_html(doc), encoding="utf-8")
             (tmp / "report.md").write_text(render_markdown(doc), encoding="utf-8")
     except (OutputFolderError, OSError) as exc:
@@ -173,7 +173,8 @@ def run(args) -> int:
              "junit": out / "junit.xml", "html": out / "report.html", "md": out / "report.md"}
     if args.json:
         print(json.dumps({"out": str(out), "exit_code": result.exit_code,
-                          "summary": result.summary, "runs": doc.runs, "cache": result.cache,
+                          "summary": {**result.summary, "gate": result.verdict},
+                          "runs": doc.runs, "cache": result.cache,
                           "resolution": result.resolution.describe(),
                           "files": {k: str(v) for k, v in paths.items()}}, indent=2))
     else:

@@ -203,6 +203,7 @@ def test_verification_tier_passes(tmp_path):
     assert got["ritter_order"].predicted > 0.5
     assert got["heap_rest"].predicted == 0.0
     assert res.exit_code == 0
+    assert res.gate == "verification"   # the default gate, less the tiers that did not run
 
 
 def test_not_measured_never_passes_and_summary_counts():
