@@ -11,6 +11,7 @@ A document is::
     Document
       title, meta: [(label, text)]      header lines (resolution, gate, verdict, runs, ...)
       verdict: dict                     what gates and what fails (verdict_summary)
+      versions: dict                    slumplab, numba and numpy versions (the footer)
       sections: [Section]               the first is ``summary``: the counts per tier
         Section(key, title, blocks)     blocks: Paragraph, Table, Figure or a nested Section
 
@@ -123,6 +124,12 @@ class Document:
     exit_code: int = 0
     runs: dict = field(default_factory=dict)
     verdict: dict = field(default_factory=dict)
+    versions: dict = field(default_factory=dict)
+
+    @property
+    def footer(self) -> str:
+        """The footer line: the software versions that made the report ('' if none)."""
+        return versions_text(self.versions)
 
     @property
     def summary(self) -> Table:
@@ -157,6 +164,19 @@ def _rows_table(rows, verdict_col=6, **kw):
                   "gated", "reason"],
                  [[r.case_id, r.metric, r.predicted, r.measured, r.error, r.tolerance,
                    r.verdict, r.gated, r.reason] for r in rows], verdict_col=verdict_col, **kw)
+
+
+def versions_text(versions: dict) -> str:
+    """The versions of a run as one line, ``Made with slumplab <version>, numba <version>,
+    numpy <version>.`` ('' when none is known).
+
+    Parameters
+    ----------
+    versions : dict of str to str or None
+        :func:`slumplab._version.software_versions` of the run.
+    """
+    known = [f"{k} {v}" for k, v in (versions or {}).items() if v]
+    return f"Made with {', '.join(known)}." if known else ""
 
 
 def _plural(n: int, one: str, many: str | None = None) -> str:
@@ -277,7 +297,8 @@ def build_document(result, *, figures=None, meta=None, cost=None, stability=None
                     [[t, s[t]["pass"], s[t]["fail"], s[t].get("inconclusive", 0),
                       s[t]["not measured"], s[t]["not yet"], s[t]["gated"], s[t]["gated_fail"]]
                      for t in TIERS])
-    doc = Document(title, head, exit_code=verdict["exit_code"], runs=n, verdict=verdict)
+    doc = Document(title, head, exit_code=verdict["exit_code"], runs=n, verdict=verdict,
+                   versions=dict(getattr(result, "versions", None) or {}))
     doc.sections.append(Section("summary", "Summary", [summary, Paragraph(
         "'not measured' and 'not yet' are never a pass and never gate; 'inconclusive' is "
         "never a pass and gates only when --gate names 'inconclusive'.", note=True)]))
@@ -460,4 +481,4 @@ def render_console(doc: Document, named: int = CONSOLE_NAMED) -> str:
 
 __all__ = ["Document", "Section", "Paragraph", "Table", "Figure", "cell_text", "run_counts",
            "build_document", "cost_study_section", "stability_study_section",
-           "verdict_text", "render_console", "CONSOLE_NAMED"]
+           "verdict_text", "versions_text", "render_console", "CONSOLE_NAMED"]

@@ -63,11 +63,14 @@ def _block(b, level: int) -> str:
 
 
 def render_html(doc: Document) -> str:
-    """The report page of a document (every block, figures included)."""
+    """The report page of a document (every block, figures included; the software
+    versions in the footer)."""
     p = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{esc(doc.title)}</title>"
          f"<style>{_CSS}</style></head><body>", f"<h1>{esc(doc.title)}</h1>",
          "<ul>" + "".join(f"<li><b>{esc(k)}:</b> {esc(v)}</li>" for k, v in doc.meta) + "</ul>"]
     p += [_block(s, 2) for s in doc.sections]
+    if doc.footer:
+        p.append(f"<footer class='small'><hr>{esc(doc.footer)}</footer>")
     p.append("</body></html>")
     return "\n".join(p)
 

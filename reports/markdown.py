@@ -36,10 +36,12 @@ def _block(b, level: int) -> list[str]:
 
 
 def render_markdown(doc: Document) -> str:
-    """The Markdown text of a document."""
+    """The Markdown text of a document (its software versions in a last paragraph)."""
     lines = [f"# {_md(doc.title)}", ""] + [f"- {_md(k)}: {_md(v)}" for k, v in doc.meta] + [""]
     for s in doc.sections:
         lines += _block(s, 2)
+    if doc.footer:
+        lines += ["---", "", _md(doc.footer), ""]
     return "\n".join(lines).rstrip("\n") + "\n"
 
 

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from slumplab._version import software_versions
+
 from .cases import Resolution
 from .rows import COLUMNS, DEFAULT_GATE, gate_fails, verdict_summary
 
@@ -37,6 +39,8 @@ class HarnessResult:
     selection: str = "default"
     store: str = ""
     uncertainty: str = "none"
+    #: slumplab's version and those of numba and numpy (:func:`software_versions`).
+    versions: dict = field(default_factory=software_versions)
 
     @property
     def exit_code(self) -> int:
@@ -60,7 +64,7 @@ class HarnessResult:
                            "description": self.resolution.describe()},
             "gate": self.gate, "tolerances": self.tolerance_source, "selection": self.selection,
             "store": self.store, "cache": self.cache, "timing": self.timing,
-            "uncertainty": self.uncertainty,
+            "uncertainty": self.uncertainty, "versions": dict(self.versions),
             "rows": [r.as_dict() for r in self.rows],
             "cases": _jsonable(self.cases),
             "reproduction_points": _jsonable(self.reproduction_points),

@@ -177,3 +177,23 @@ def test_figures_rendered_in_forked_processes_are_those_rendered_here(monkeypatc
 def _die(i):  # a forked renderer that dies (module level: it is sent by name)
     import os
     os._exit(1)
+
+
+def test_versions_in_results_json_and_the_report_footer(tmp_path):
+    import json
+    from importlib import metadata
+
+    from slumplab import __version__
+    from slumplab.validation.results import write_results
+
+    res = _result(_rows())
+    want = {"slumplab": __version__, "numba": metadata.version("numba"),
+            "numpy": metadata.version("numpy")}
+    data = json.loads(write_results(res, tmp_path)["json"].read_text())
+    assert data["versions"] == want
+    line = f"Made with slumplab {want['slumplab']}, numba {want['numba']}, numpy {want['numpy']}."
+    doc = build_document(res)
+    page, md = render_html(doc), render_markdown(doc)
+    assert f"<footer class='small'><hr>{line}</footer>" in page
+    assert page.index("<footer") > page.index("Validation")     # at the end, after the body
+    assert md.rstrip().endswith(line)
