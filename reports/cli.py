@@ -4,13 +4,15 @@ Each subcommand lives in :mod:`reports.commands` as a module with a ``register(s
 function that adds its parser and sets ``func`` (a callable taking the parsed namespace
 and returning an exit code).  Exit codes: 0 success, 1 a gated check failed (or an
 unexpected internal error: one line, the traceback only with ``--debug``), 2 a usage or
-input error (a message, never a traceback).
+input error (a message, never a traceback), 130 interrupted, 141 the reader of standard
+output went away (``slumplab catalog --json | head -1``: a quiet exit, no message).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import traceback
 
@@ -46,6 +48,25 @@ def _one_line(exc: BaseException, limit: int = 300) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+#: The exit code when standard output's reader has gone (128 + SIGPIPE, as a shell reports a
+#: command that a closed pipe stopped).
+EXIT_BROKEN_PIPE = 141
+
+
+def _quiet_stdout() -> None:
+    """Point standard output at the null device, so that the interpreter's last flush of
+    what could not be written raises nothing more."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # replaced by a non-file object
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, fd)
+    finally:
+        os.close(null)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -54,7 +75,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()      # a broken pipe shows here, not at the interpreter's exit
+        return code
+    except BrokenPipeError:     # e.g. "| head": the reader has all it wanted
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
     except UsageError as exc:
         print(f"slumplab {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -133,3 +133,21 @@ def test_the_installed_command_exits_2_without_a_traceback():
                           "10"], capture_output=True, text=True)
     assert out.returncode == 2
     assert "write e.g. '10 deg'" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_a_closed_standard_output_is_a_quiet_exit():
+    # the reader of stdout is gone before the first write, as after "| head -1": every write
+    # fails with a broken pipe
+    import os
+
+    read, write = os.pipe()
+    os.close(read)
+    env = {k: v for k, v in os.environ.items() if k != "SLUMPLAB_STORE"}
+    try:
+        out = subprocess.run([sys.executable, "-m", "slumplab.reports.cli", "catalog",
+                              "--json"], stdout=write, stderr=subprocess.PIPE, text=True,
+                             env=env)
+    finally:
+        os.close(write)
+    assert out.stderr == ""          # no "internal error", no "Exception ignored"
+    assert out.returncode == 141
