@@ -65,7 +65,11 @@ class EngineError(ValueError):
 
 # --------------------------------------------------------------------------- progress
 class Progress:
-    """A one-line progress report on stderr: done, running, failed, cached, ETA."""
+    """A one-line progress report on stderr: done, running, failed, cached, ETA.
+
+    The runs counted as running never exceed those not yet done (``done + running <=
+    total``): a run that finishes is done, whatever running count the engine last gave.
+    """
 
     def __init__(self, total: int, stream=None, label: str = "validate"):
         self.total = total
@@ -82,6 +86,7 @@ class Progress:
         self.cached += cached
         if running is not None:
             self.running = running
+        self.running = max(0, min(self.running, self.total - self.done))
         now = time.monotonic()
         if not force and now - self._last < (0.5 if self._tty else 10.0) and self.done < self.total:
             return

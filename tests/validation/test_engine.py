@@ -185,3 +185,19 @@ def test_a_run_from_another_folder_is_served_by_the_shared_cache(monkeypatch, tm
     assert not recs[0].cached and recs[1].cached
     np.testing.assert_array_equal(recs[0].h, recs[1].h)
     assert not list((tmp_path / "one").iterdir()) and not list((tmp_path / "two").iterdir())
+
+
+# ----------------------------------------------------------------------------- progress
+def test_progress_never_counts_more_runs_than_remain():
+    import io
+    import re
+
+    stream = io.StringIO()
+    p = engine.Progress(5, stream)
+    p.update(running=2, force=True)       # two workers busy
+    p.update(done=4, force=True)          # four runs finish (cached or computed) meanwhile
+    p.update(done=1)                      # the last one: printed without force
+    counts = [tuple(map(int, m)) for m in
+              re.findall(r"(\d+)/(\d+) runs done, (\d+) running", stream.getvalue())]
+    assert counts == [(0, 5, 2), (4, 5, 1), (5, 5, 0)]
+    assert all(done + running <= total for done, total, running in counts)
