@@ -6,13 +6,15 @@ and returning an exit code).  Exit codes (:data:`EXIT_CODES`, also in ``--help``
 success, 1 a check failed (a gated comparison of ``validate``, for one), 2 a usage or input
 error (a message, never a traceback), 3 an unexpected internal error (one line, the traceback
 only with ``--debug``), so that a CI job can tell a crash from a failed gate; 130 when
-interrupted.
+interrupted; 141 when the reader of standard output went away (``slumplab catalog --json |
+head -1``: a quiet exit, no message).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import textwrap
 import traceback
@@ -33,6 +35,7 @@ EXIT_CODES = {
     2: "a usage or input error: a message, never a traceback",
     EXIT_INTERNAL_ERROR: "an internal error (a bug): one line, the traceback with --debug",
     130: "interrupted",
+    141: "standard output's reader went away (e.g. '| head'): a quiet exit, no message",
 }
 
 
@@ -76,6 +79,25 @@ def _one_line(exc: BaseException, limit: int = 300) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+#: The exit code when standard output's reader has gone (128 + SIGPIPE, as a shell reports a
+#: command that a closed pipe stopped).
+EXIT_BROKEN_PIPE = 141
+
+
+def _quiet_stdout() -> None:
+    """Point standard output at the null device, so that the interpreter's last flush of
+    what could not be written raises nothing more."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # replaced by a non-file object
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, fd)
+    finally:
+        os.close(null)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -84,7 +106,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()      # a broken pipe shows here, not at the interpreter's exit
+        return code
+    except BrokenPipeError:     # e.g. "| head": the reader has all it wanted
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
     except UsageError as exc:
         print(f"slumplab {args.command}: error: {exc}", file=sys.stderr)
         return 2

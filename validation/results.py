@@ -11,8 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
+from slumplab._version import software_versions
+
 from .cases import Resolution
-from .rows import COLUMNS, DEFAULT_GATE, gate_fails
+from .rows import COLUMNS, DEFAULT_GATE, gate_fails, verdict_summary
+
 
 @dataclass
 class HarnessResult:
@@ -37,6 +40,8 @@ class HarnessResult:
     store: str = ""
     uncertainty: str = "none"
     judged: dict = field(default_factory=dict, repr=False)  # case_id -> the RunRecord judged
+    #: slumplab's version and those of numba and numpy (:func:`software_versions`).
+    versions: dict = field(default_factory=software_versions)
 
     @property
     def exit_code(self) -> int:
@@ -44,15 +49,23 @@ class HarnessResult:
         rows gate, is inconclusive)."""
         return 1 if any(gate_fails(r) for r in self.rows) else 0
 
+    @property
+    def verdict(self) -> dict:
+        """What gates and what fails (:func:`~validation.rows.verdict_summary` of the rows
+        under the gate in force); every output states the verdict from it."""
+        return verdict_summary(self.rows, self.gate)
+
     def to_json(self) -> dict:
+        """The content of ``results.json``; its ``summary`` holds the counts per tier and,
+        under ``gate``, :attr:`verdict`."""
         return {
-            "summary": self.summary, "exit_code": self.exit_code,
+            "summary": {**self.summary, "gate": self.verdict}, "exit_code": self.exit_code,
             "resolution": {"name": self.resolution.name, "dx_m": self.resolution.dx,
                            "order": self.resolution.order, "grid": list(self.resolution.grid),
                            "description": self.resolution.describe()},
             "gate": self.gate, "tolerances": self.tolerance_source, "selection": self.selection,
             "store": self.store, "cache": self.cache, "timing": self.timing,
-            "uncertainty": self.uncertainty,
+            "uncertainty": self.uncertainty, "versions": dict(self.versions),
             "rows": [r.as_dict() for r in self.rows],
             "cases": _jsonable(self.cases),
             "reproduction_points": _jsonable(self.reproduction_points),
