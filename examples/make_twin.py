@@ -33,15 +33,18 @@ def main(argv=None) -> int:
     p.add_argument("--delta-s", type=float, default=25.0, help="mu(I) delta_s [deg]")
     p.add_argument("--delta-2", type=float, default=31.0, help="mu(I) delta_2 [deg]")
     p.add_argument("--slope", type=float, default=10.0, help="slope [deg]")
+    p.add_argument("--order", type=int, choices=(1, 2), default=2,
+                   help="spatial order of the twin's run (default 2)")
     p.add_argument("--seed", type=int, default=0, help="noise seed")
     p.add_argument("--id", default="synthetic-twin-example", help="experiment id")
     a = p.parse_args(argv)
     twin = Twin(exp_id=a.id, friction=a.friction, delta=a.delta, delta_s=a.delta_s,
-                delta_2=a.delta_2, slope=a.slope, dx=parse_length(a.dx), seed=a.seed)
+                delta_2=a.delta_2, slope=a.slope, dx=parse_length(a.dx), order=a.order,
+                seed=a.seed)
     folder = write_folder(twin, Path(a.out))
     (folder / "README.md").write_text(
         f"{SYNTHETIC_NOTE}. {twin.params_text()}, slope {twin.slope:g} deg, dx "
-        f"{twin.dx * 1e3:g} mm, seed {twin.seed}. Never use it as data about real grains.\n",
+        f"{twin.dx * 1e3:g} mm, order {twin.order}, seed {twin.seed}. Never use it as data about real grains.\n",
         encoding="utf-8")
     print(f"wrote twin experiment {twin.exp_id} into {folder} (synthetic)")
     return 0
