@@ -213,7 +213,7 @@ def open_store(path=None):
 
 
 def validate(store=None, experiments=None, *, resolution="standard", selection="full",
-             tolerances=None, jobs: int = 1, cache=None):
+             tolerances=None, jobs: int = 1, cache=None, order: int = 2):
     """Validate experiments against the model with both friction laws, as a DataFrame.
 
     Parameters
@@ -234,6 +234,9 @@ def validate(store=None, experiments=None, *, resolution="standard", selection="
         Worker processes (1: run in this process).
     cache : path, optional
         A run-cache folder (default: none, every run is computed).
+    order : int
+        Spatial order of the runs: 2 (MUSCL, the default of ``slumplab validate``) or 1
+        (the paper's first-order scheme).
 
     Returns
     -------
@@ -260,14 +263,15 @@ def validate(store=None, experiments=None, *, resolution="standard", selection="
             raise InputError(f"experiments not in the store: {unknown[:10]}"
                              f"{f' and {len(unknown) - 10} more' if len(unknown) > 10 else ''}")
     tol = tolmod.load(tolerances) if tolerances is not None else None
+    from slumplab.validation.cases import parse_resolution
     from slumplab.validation.units import UnitInputError
 
     try:
-        result = run_harness(store, resolution=resolution, tolerances=tol,
-                             tiers=("validation",), experiments=experiments,
+        result = run_harness(store, resolution=parse_resolution(resolution, order),
+                             tolerances=tol, tiers=("validation",), experiments=experiments,
                              selection=selection, n_jobs=jobs, cache_dir=cache, quiet=True)
     except UnitInputError as exc:
-        raise InputError(f"resolution: {exc}") from None
+        raise InputError(f"resolution or order: {exc}") from None
     return pd.DataFrame([r.as_dict() for r in result.rows])
 
 
