@@ -1,8 +1,10 @@
 """Uncertainty-aware verdicts on twin experiments (tests/twins.py).
 
-A twin is the solver's own deposit at a finer grid (5 mm) with known Coulomb friction and
-seeded Gaussian noise, ingested through ``slumplab ingest``; it is validated at the next
-coarser grid (the ``quick`` preset, 10 mm) with :func:`validate_experiment`.
+A twin is the solver's own deposit at a much finer grid (1.25 mm, order 2) with known
+Coulomb friction and seeded Gaussian noise, ingested through ``slumplab ingest``; it is
+validated at the ``quick`` preset (10 mm, whose grid study judges the 5 mm answer, four
+times coarser than the twin) with :func:`validate_experiment`.  A twin on the judged grid
+would cancel the grid's error and prove nothing about the bands.
 
 Parameter sets: the default selection of :func:`validation.cases.build_cases` gives a
 twin with measurements every Table II set, so a twin at Coulomb delta = 30 deg is compared
@@ -37,7 +39,7 @@ from slumplab.validation import harness
 from slumplab.validation.cases import ParamSet, build_cases
 from slumplab.validation.metrics import lab_metrics
 
-TWIN_DX = 5e-3          # the twins' grid [m]: the next finer grid than "quick"
+TWIN_DX = 1.25e-3       # the twins' grid [m]: four times finer than the judged 5 mm
 RESOLUTION = "quick"    # 10 mm
 FAR_OFFSET = 6.0        # [degree]
 EXTENTS = ("x_d", "h_inf", "y_inf", "aspect_ratio", "x_up")
@@ -143,9 +145,9 @@ N_COVERAGE = 20
 
 @pytest.mark.slow
 def test_k2_interval_covers_the_fine_grid_truth(tmp_path_factory):
-    """The k = 2 band [predicted - 2 u_val, predicted + 2 u_val] of a 10 mm run with the
-    twin's true parameters (uncertainty "full") covers the twin's noise-free 5 mm
-    measurement in at least 90 % of the comparisons (x_d, h_inf, y_inf, aspect_ratio,
+    """The k = 2 band [predicted - 2 u_val, predicted + 2 u_val] of the quick validate (judged
+    at 5 mm) with the twin's true parameters (uncertainty "full") covers the twin's
+    noise-free 1.25 mm measurement in at least 90 % of the comparisons (x_d, h_inf, y_inf, aspect_ratio,
     x_up) over 20 twins (Coulomb delta in [27, 33] deg, slope 0/5/10/15 deg, M = 0.5/1 kg).
     ``-s`` prints the count and the misses.
     """
