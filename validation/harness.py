@@ -281,7 +281,9 @@ def _refine_for_accuracy(cases, per_case, case_rows, accuracy, budget_s, t0, mod
         done = run_scenes(new_jobs, cache, n_jobs=n_jobs, scheduler=scheduler)
         for st in todo:
             tag = f"@refine{st['rounds']}"
-            st["records"] = {j: done[j + tag] for j in st["jobs"]}
+            # the refined grids replace the coarser ones; the input sensitivities (full
+            # mode) stay those of the first grid
+            st["records"] = {**st["records"], **{j: done[j + tag] for j in st["jobs"]}}
             per_case[st["case"].case_id] = case_rows(st["case"], st["records"])
         jobs.update(new_jobs)
         records.update(done)
