@@ -18,6 +18,7 @@ import os
 import sys
 import textwrap
 import traceback
+import warnings
 
 #: Subcommand modules under :mod:`reports.commands`, in the order ``--help`` lists them.
 COMMANDS = ("simulate", "bench", "catalog", "ingest", "validate", "study", "calibrate")
@@ -98,6 +99,21 @@ def _quiet_stdout() -> None:
         os.close(null)
 
 
+def _one_line_warnings(command: str) -> None:
+    """Show slumplab's own warnings (a skipped cache entry, say) as one line on stderr,
+    ``slumplab COMMAND: warning: ...``; other warnings as Python shows them.  Call it inside
+    :class:`warnings.catch_warnings`, which restores the previous display."""
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if getattr(category, "__module__", "").startswith("slumplab."):
+            print(f"slumplab {command}: warning: {_one_line(message, 600)}", file=sys.stderr)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -106,7 +122,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        code = int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            _one_line_warnings(args.command)
+            code = int(args.func(args) or 0)
         sys.stdout.flush()      # a broken pipe shows here, not at the interpreter's exit
         return code
     except BrokenPipeError:     # e.g. "| head": the reader has all it wanted
