@@ -3,17 +3,18 @@
 Coarse stage over the paper's Table II sets, then a continuous least-squares refinement,
 then profile-likelihood 95 % intervals (see :mod:`validation.calibration` and
 :mod:`validation.calibration_ci`).  With ``--out DIR`` it writes ``calibration.json``,
-``report.md`` and the figures; ``--json`` prints the result.  Every input is checked before
-the first run: bad input exits 2 and writes nothing.
+``report.md`` and the figures into a hidden temporary folder renamed to ``DIR`` when all are
+written (:mod:`slumplab.reports.outdir`); an existing ``DIR`` is replaced only when it is an
+earlier ``calibrate`` output (its marker file says so).  ``--json`` prints the result.
+Every input, ``--out`` included, is checked before the first run and before ``--save``: bad
+input exits 2 and writes nothing.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from slumplab.labdata.schema import echo
@@ -21,6 +22,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
+from ..outdir import OutputFolderError, prepare_output, staged_folder
 from .options import INTEGER, add_cache_options, add_order_option, cache_dir, parse_number
 
 FRICTION_CHOICES = {"coulomb": ("coulomb",), "mui": ("mu_i",), "both": ("coulomb", "mu_i")}
@@ -91,7 +93,10 @@ def register(subparsers) -> None:
                    help="with --save, replace a set of that name (the previous version is "
                         "kept in the store's .history)")
     p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
-    p.add_argument("--out", metavar="DIR", help="write calibration.json, report.md and figures")
+    p.add_argument("--out", metavar="DIR",
+                   help="write calibration.json, report.md and figures into DIR, whole or "
+                        "not at all; an existing DIR is replaced only if it is an earlier "
+                        "calibrate output")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=run)
 
@@ -182,6 +187,12 @@ def run(args) -> int:
         raise UsageError("--force applies to --save NAME only")
     if args.uncertainty and not args.leave_one_out:
         raise UsageError("--uncertainty applies to --leave-one-out only")
+    out = None
+    if args.out is not None:
+        try:
+            out = prepare_output(args.out, "calibrate")   # before any run and any --save
+        except OutputFolderError as exc:
+            raise UsageError(f"--out: {exc}") from None
     store_dir = args.store or os.environ.get(ENV_VAR, "").strip() or None
     try:
         store = open_store(store_dir)
@@ -206,13 +217,18 @@ def run(args) -> int:
                                "history": None if saved.history is None else str(saved.history)}
     except (CalibrationError, StoreError, TableError) as exc:
         raise UsageError(str(exc)) from None
-    if args.out:
-        write_outputs(result, Path(args.out))
+    if out is not None:
+        try:
+            write_outputs(result, out)
+        except (OutputFolderError, OSError) as exc:
+            kept = (f" (the fit was saved as {result['saved']['name']})"
+                    if result.get("saved") else "")
+            raise UsageError(f"--out: {exc}{kept}") from None
     if args.json:
         print(json.dumps(_clean(result), indent=1))
     else:
         print(summary_text(result))
-        if args.out:
+        if out is not None:
             print(f"results in {args.out}")
     return 0
 
@@ -294,12 +310,20 @@ def summary_text(result: dict) -> str:
 
 
 def write_outputs(result: dict, out: Path) -> None:
-    """calibration.json, report.md and the PNG figures, staged then renamed into ``out``."""
+    """calibration.json, report.md and the PNG figures, staged then renamed into ``out``
+    (:func:`slumplab.reports.outdir.staged_folder`: an existing ``out`` is replaced only
+    when it is an earlier calibrate output).
+
+    Raises
+    ------
+    slumplab.reports.outdir.OutputFolderError
+        ``out`` is in the way (not an earlier calibrate output).
+    OSError
+        A file could not be written.
+    """
     from .. import figures_calibration as FC
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".calibrate-", dir=out.parent))
-    try:
+    with staged_folder(out, "calibrate") as stage:
         (stage / "calibration.json").write_text(json.dumps(_clean(result), indent=1),
                                                 encoding="utf-8")
         figs = FC.write_figures(result, stage)
@@ -307,12 +331,3 @@ def write_outputs(result: dict, out: Path) -> None:
         for name in figs:
             md += [f"![{name}]({name})", ""]
         (stage / "report.md").write_text("\n".join(md), encoding="utf-8")
-        if not out.exists():
-            os.replace(stage, out)
-        else:  # an existing folder: each file replaced whole, nothing else touched
-            for f in sorted(stage.iterdir()):
-                os.replace(f, out / f.name)
-            stage.rmdir()
-    except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
-        raise

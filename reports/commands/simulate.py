@@ -1,23 +1,24 @@
 """``slumplab simulate``: run one scene and print the deposit's measures.
 
 Every input is checked before anything is allocated (units, ranges, the release on the
-plane, the grid's memory need against ``--max-memory``); a problem is a message and exit 2.
-``--out DIR`` writes ``deposit.nc`` (NetCDF, read with ``xarray.open_dataset``) and a
-contour map ``deposit.png``.
+plane, the grid's memory need against ``--max-memory``, the ``--out`` folder); a problem is
+a message and exit 2.  ``--out DIR`` writes ``deposit.nc`` (NetCDF, read with
+``xarray.open_dataset``) and a contour map ``deposit.png`` into a hidden temporary folder
+renamed to ``DIR`` when both are written (:mod:`slumplab.reports.outdir`); an existing
+``DIR`` is replaced only when it is an earlier ``simulate`` output (its marker file says so).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from slumplab.reports.cli import UsageError
 
+from ..outdir import OutputFolderError, prepare_output, staged_folder
 from .options import INTEGER, REAL
 
 #: CLI option -> SceneRequest key.
@@ -60,7 +61,9 @@ def register(sub) -> None:
     p.add_argument("--max-memory", dest="max_memory",
                    help="refuse a grid whose initial arrays need more than this (default 4GiB)")
     p.add_argument("--out", help="folder for the final deposit (deposit.nc, NetCDF) and a "
-                                 "contour map (deposit.png)")
+                                 "contour map (deposit.png), written whole or not at all; "
+                                 "an existing one is replaced only if it is an earlier "
+                                 "simulate output")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -101,18 +104,21 @@ def run(args) -> int:
         check_memory(scene, memory_limit(args.max_memory))
     except SceneInputError as exc:
         raise UsageError(str(exc)) from None
-    out = Path(args.out) if args.out else None
-    if out is not None:
+    out = None
+    if args.out is not None:
         try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise UsageError(f"--out: cannot create the folder {out}: "
-                             f"{exc.strerror or exc}") from None
+            out = prepare_output(args.out, "simulate")         # before the run: fail fast
+        except OutputFolderError as exc:
+            raise UsageError(f"--out: {exc}") from None
     result = simulate(scene)
     summary = _summary(result, h_edge)
     summary["defaults_used"] = request.defaults_used
     if out is not None:
-        _save(result, summary, out)
+        try:
+            with staged_folder(out, "simulate") as stage:
+                _save(result, summary, stage)
+        except (OutputFolderError, OSError) as exc:
+            raise UsageError(f"--out: {exc}") from None
     if args.json:
         print(json.dumps(_finite(summary), default=_json_default))
     else:
@@ -158,7 +164,8 @@ def _print(result, s: dict) -> None:
 
 
 def _save(result, summary: dict, out: Path) -> None:
-    """Write deposit.nc (the result's Dataset, the summary in its attributes) and a PNG.
+    """Write deposit.nc (the result's Dataset, the summary in its attributes) and a PNG into
+    ``out``, the staged folder (renamed into place by the caller).
 
     NetCDF3 through scipy: scipy is already a dependency, so a fresh install writes and
     reads the file without the HDF5 libraries that the netCDF4 / h5netcdf backends need.
@@ -166,14 +173,7 @@ def _save(result, summary: dict, out: Path) -> None:
     ds = result.to_xarray()
     ds.attrs["summary"] = json.dumps(_finite(summary), default=_json_default)
     ds.attrs["edge_threshold_m"] = float(summary.get("edge_threshold_m", math.nan))
-    fd, tmp = tempfile.mkstemp(dir=out, suffix=".nc.tmp")
-    os.close(fd)
-    try:
-        ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")
-        os.replace(tmp, out / "deposit.nc")
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    ds.to_netcdf(out / "deposit.nc", engine="scipy", format="NETCDF3_64BIT")
     _contour_png(result, out / "deposit.png")
 
 
@@ -201,8 +201,7 @@ def _contour_png(result, path: Path) -> None:
         ax.set_xlabel("x, down-slope from the release axis [cm]")
         ax.set_ylabel("y, across [cm]")
         ax.set_title(f"final deposit ({result.status}), contour interval {step * 1000:.3g} mm")
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".png.tmp")
-        os.close(fd)
-        fig.savefig(tmp, format="png")
-        plt.close(fig)
-    os.replace(tmp, path)
+        try:
+            fig.savefig(path, format="png")
+        finally:
+            plt.close(fig)

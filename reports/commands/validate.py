@@ -6,7 +6,8 @@ the ``standard`` resolution (5 mm), writes ``results.csv``, ``results.json``,
 (printed), and caches runs in the user's cache folder (``--cache DIR`` or
 ``$SLUMPLAB_CACHE`` move it; see :func:`slumplab.validation.cache.default_cache_dir`), shared
 by every working folder.  The output folder is written under a temporary name and renamed
-when complete (:mod:`slumplab.reports.outdir`).  Exit codes: 0 when every gated comparison
+when complete (:mod:`slumplab.reports.outdir`); an existing folder is replaced only when it
+is an earlier validate output (its marker file says so).  Exit codes: 0 when every gated comparison
 passes, 1 when one fails, 2 for a usage or input error, 3 for an internal error (see
 :data:`slumplab.reports.cli.EXIT_CODES`).
 """
@@ -24,11 +25,13 @@ from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
 from .options import INTEGER, REAL, add_cache_options, add_order_option, cache_dir
-from ..outdir import OutputFolderError, check_replaceable, staged_folder
+from ..outdir import MARKER, OutputFolderError, prepare_output, staged_folder
 
 DEFAULT_OUT_ROOT = Path("slumplab-out")
-#: The files of an output folder (an existing --out holding only these may be replaced).
-OUTPUT_FILES = ("results.csv", "results.json", "junit.xml", "report.html", "report.md")
+#: The files of an output folder, its marker included (an existing --out is replaced only
+#: when its marker says it is an earlier validate output).
+OUTPUT_FILES = ("results.csv", "results.json", "junit.xml", "report.html", "report.md",
+                MARKER)
 
 
 def register(subparsers) -> None:
@@ -42,7 +45,8 @@ def register(subparsers) -> None:
     p.add_argument("--store", metavar="DIR", help=f"user store folder (default: ${ENV_VAR})")
     p.add_argument("--out", metavar="DIR",
                    help="output folder (default ./slumplab-out/validate-<timestamp>); an "
-                        "existing one is replaced only if it holds an earlier validate output")
+                        "existing one is replaced only if it is an earlier validate output "
+                        f"(its {MARKER} says so)")
     add_cache_options(p)
     p.add_argument("--tolerances", metavar="FILE", help="tolerance TOML (default: bundled)")
     p.add_argument("--gate", metavar="TIERS/CASES",
@@ -160,11 +164,12 @@ def run(args) -> int:
                 raise UsageError(f"--experiments: unknown {unknown}")
     except (StoreError, TableError, OSError) as exc:
         raise UsageError(str(exc)) from None
-    out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / f"validate-{_stamp()}"
+    out_arg = args.out if args.out is not None else DEFAULT_OUT_ROOT / f"validate-{_stamp()}"
     try:
-        check_replaceable(out, OUTPUT_FILES)          # before any run: fail fast
+        prepare_output(out_arg, "validate")           # before any run: fail fast
     except OutputFolderError as exc:
         raise UsageError(f"--out: {exc}") from None
+    out = Path(out_arg)
     cache = cache_dir(args)
     try:
         result = run_harness(store, resolution=resolution, tolerances=tol, gate=args.gate,
@@ -188,7 +193,7 @@ def run(args) -> int:
                   len(doc.sections))
         doc.sections.insert(at, calibration_section(saved, resolution=resolution))
     try:
-        with staged_folder(out, OUTPUT_FILES) as tmp:
+        with staged_folder(out, "validate") as tmp:
             write_results(result, tmp)
             write_junit(result.rows, tmp / "junit.xml", gate=result.gate)
             (tmp / "report.html").write_text(render_html(doc), encoding="utf-8")

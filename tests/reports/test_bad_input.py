@@ -8,6 +8,7 @@ distinct from 1, a failed check.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -181,6 +182,62 @@ def test_a_missing_scene_file_and_an_unwritable_out_folder(tmp_path, capsys):
 
 def _boom(*_a, **_k):
     raise RuntimeError("boom\nsecond line")
+
+
+#: The marker an output folder holds (written literally: the tests run on older code too).
+_MARKER = ".slumplab-output.json"
+
+
+def _out_folder(tmp_path, kind):
+    """An --out argument of one kind, made in ``tmp_path``."""
+    out = tmp_path / "out"
+    if kind == "empty-name":
+        return ""
+    if kind == "file":
+        out.write_text("mine", encoding="utf-8")
+    elif kind == "users-folder":
+        out.mkdir()
+        (out / "notes.txt").write_text("mine", encoding="utf-8")
+    elif kind == "deposit-nc-folder":
+        out.mkdir()
+        (out / _MARKER).write_text(json.dumps({"command": "simulate",
+                                               "files": ["deposit.nc", "deposit.png"]}))
+        (out / "deposit.nc").mkdir()
+    elif kind == "validate-output":
+        out.mkdir()
+        (out / _MARKER).write_text(json.dumps({"command": "validate",
+                                               "files": ["report.md"]}))
+        (out / "report.md").write_text("# validate", encoding="utf-8")
+    elif kind == "link":
+        (tmp_path / "elsewhere").mkdir()
+        out.symlink_to(tmp_path / "elsewhere")
+    return str(out)
+
+
+#: (kind of --out, fragment of the message): each refused with exit 2 before the run.
+OUT_CASES = [
+    ("empty-name", "--out: an empty folder name"),
+    ("file", "exists and is not a folder"),
+    ("users-folder", "is not an earlier output of 'slumplab simulate'"),
+    ("deposit-nc-folder", "'deposit.nc': added later, or not regular files"),
+    ("validate-output", "is an output of 'slumplab validate', not of 'slumplab simulate'"),
+    ("link", "exists and is a symbolic link"),
+]
+
+
+@pytest.mark.parametrize("kind,fragment", OUT_CASES, ids=[c[0] for c in OUT_CASES])
+def test_simulate_checks_its_out_folder_before_the_run(kind, fragment, tmp_path, monkeypatch,
+                                                       capsys):
+    import slumplab.model
+
+    monkeypatch.setattr(slumplab.model, "simulate", _boom)      # reached: exit 3
+    out = _out_folder(tmp_path, kind)
+    before = sorted(str(p) for p in tmp_path.rglob("*"))
+    got, err = _run(["simulate", "--dx", "20mm", "--nx", "100", "--ny", "60", "--out", out],
+                    capsys)
+    assert got == 2, err
+    assert fragment in err and "Traceback" not in err
+    assert sorted(str(p) for p in tmp_path.rglob("*")) == before     # nothing written
 
 
 def test_an_internal_error_is_one_line_and_exit_3(monkeypatch, capsys):

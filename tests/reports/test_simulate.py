@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from slumplab.reports.cli import main
+from slumplab.reports.outdir import MARKER
 
 xr = pytest.importorskip("xarray")
 
@@ -26,7 +27,9 @@ def written(tmp_path_factory):
 def test_simulate_writes_a_netcdf_with_units_on_every_variable(written):
     code, out = written
     assert code == 0
-    assert sorted(p.name for p in out.iterdir()) == ["deposit.nc", "deposit.png"]
+    # the two files and the marker that lets a later run replace the folder
+    assert sorted(p.name for p in out.iterdir()) == sorted(["deposit.nc", "deposit.png",
+                                                            MARKER])
     with xr.open_dataset(out / "deposit.nc") as ds:
         for name in ds.variables:
             assert ds[name].attrs.get("units"), name
