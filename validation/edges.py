@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from . import gci as gcimod
-from .metrics import default_edge_threshold, field_metrics
+from .metrics import default_edge_threshold, edge_sensitivity
 
 #: Volume fraction enclosed by the volume-defined edge.
 VOLUME_FRACTION = 0.99
@@ -83,10 +83,10 @@ def edge_x_d(rec, grain_diameter: float, h0: float = math.nan) -> dict:
     out = {name: math.nan for name in DEFINITIONS}
     if rec is None or rec.status == "failed":
         return out
-    for name, depth in DEFINITIONS.items():
-        t = depth(grain_diameter, h0, rec.h)
-        if math.isfinite(t) and t > 0:
-            out[name] = float(field_metrics(rec.h, rec.x, rec.y, t).x_d)
+    depths = {name: depth(grain_diameter, h0, rec.h) for name, depth in DEFINITIONS.items()}
+    ok = [n for n, t in depths.items() if math.isfinite(t) and t > 0]
+    for name, m in zip(ok, edge_sensitivity(rec.h, rec.x, rec.y, [depths[n] for n in ok])):
+        out[name] = float(m.x_d)
     return out
 
 

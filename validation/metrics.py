@@ -243,15 +243,24 @@ def field_metrics(h, x, y, h_edge: float) -> DepositMetrics:
         ``h_inf`` is the largest cell depth and its position the centre of that cell.
         All NaN if the reconstruction nowhere reaches ``h_edge``.
     """
-    h_edge = _check_threshold(h_edge)
+    return _field_metrics_at(h, x, y, [h_edge])[0]
+
+
+def _field_metrics_at(h, x, y, thresholds) -> list[DepositMetrics]:
+    """:func:`field_metrics` at several thresholds, reconstructing the field once."""
+    thresholds = [_check_threshold(t) for t in thresholds]
     hp, xp, yp = _padded(h, x, y)
     hs, xs, ys = reconstructed_depth(h, x, y)
-    if not (hs >= h_edge).any():
-        return DepositMetrics(edge_threshold=h_edge)
-    x_lo, x_hi = _axis_extent(hs, xs, h_edge)
-    y_lo, y_hi = _axis_extent(hs.T, ys, h_edge)
     i, j = np.unravel_index(int(np.argmax(hp)), hp.shape)
-    return _extent_metrics(x_hi, x_lo, y_lo, y_hi, hp[i, j], xp[i], yp[j], h_edge)
+    out = []
+    for h_edge in thresholds:
+        if not (hs >= h_edge).any():
+            out.append(DepositMetrics(edge_threshold=h_edge))
+            continue
+        x_lo, x_hi = _axis_extent(hs, xs, h_edge)
+        y_lo, y_hi = _axis_extent(hs.T, ys, h_edge)
+        out.append(_extent_metrics(x_hi, x_lo, y_lo, y_hi, hp[i, j], xp[i], yp[j], h_edge))
+    return out
 
 
 def default_edge_threshold(grain_diameter: float) -> float:
@@ -303,7 +312,7 @@ def edge_sensitivity(h, x, y, thresholds) -> list[DepositMetrics]:
     -------
     list of DepositMetrics
     """
-    return [field_metrics(h, x, y, t) for t in thresholds]
+    return _field_metrics_at(h, x, y, list(thresholds))
 
 
 def _close(poly: np.ndarray) -> np.ndarray:
