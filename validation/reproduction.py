@@ -17,6 +17,12 @@ Maeno et al. (2013), Secs. IV-V, checked on the model alone:
 * Fig. 17 (Sec. V): y_inf/x_inf of Coulomb runs over several delta, theta and M collapses
   on one curve of eps/lambda; Figs. 18-19: the scalings of h_inf/h0 and y_inf/x_inf.
 
+The tier keeps the paper's scheme (first-order Godunov at the chosen cell size) and the
+paper's reading of a runout: where its depth profiles (Figs. 9, 10, 15) reach zero, i.e.
+the one-grain contour (:data:`EDGE_GRAINS`), not the 1 mm contour the validation tier
+judges (the "slightly increased runout" of a larger Gamma, Fig. 9, is in the film below
+1 mm: the 1 mm contour moves the other way).
+
 Like every tier it is two steps, so the harness runs the scenes of all tiers in one pool:
 :func:`reproduction_jobs` lists ``(job_id, scene, info)``, :func:`reproduction_points`
 measures each finished run, :func:`reproduction_rows` turns the points into comparison rows
@@ -33,7 +39,10 @@ from slumplab import paper
 from slumplab.model import Coulomb, MuI, Outputs, Scene, cylinder_height, paper_scene
 
 from . import reproduction_checks as checks
-from .metrics import default_edge_threshold, field_metrics
+from .metrics import field_metrics
+
+#: The reproduction tier's edge, in grain diameters: where the paper's depth profiles end.
+EDGE_GRAINS = 1.0
 from .profiles import centreline_profile, front_steepness
 
 _D = math.radians
@@ -181,7 +190,7 @@ def reproduction_points(records: dict, infos: dict) -> list[dict]:
         rec = records.get(jid)
         if rec is None or rec.status == "failed":
             continue
-        m = field_metrics(rec.h, rec.x, rec.y, default_edge_threshold(paper.GRAIN_DIAMETER))
+        m = field_metrics(rec.h, rec.x, rec.y, EDGE_GRAINS * paper.GRAIN_DIAMETER)
         lam = info["r0"] * info["mu"] / info["h0"]
         eps = info["r0"] * (info["mu"] - math.tan(info["theta"])) / info["h0"]
         p = dict(job_id=jid, **{k: v for k, v in info.items() if k != "figures"},
