@@ -61,7 +61,7 @@ def test_refines_until_the_band_is_narrow_or_says_why_not(store):
     plain = run(store)
     before = worst_ratio(plain.rows)
     assert before > TARGET       # at quick the band is wider than the target: work to do
-    res = run(store, accuracy=TARGET, budget_s=40)
+    res = run(store, accuracy=TARGET, budget_s=15)
     acc = res.summary["accuracy"]
     (cid, c), = acc["cases"].items()
     assert c["refinements"] >= 1 and c["judged_dx_m"] == pytest.approx(5e-3 / 2 ** c["refinements"])
