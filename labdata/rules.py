@@ -8,12 +8,13 @@ import numpy as np
 import pandas as pd
 
 from .columns import magnitudes
-from .geometry import polygon_self_intersections
+from .geometry import find_self_intersection
 from .nomenclature import COLUMNS
 from .schema import (CLAIM_COMPARISONS, CLAIM_DIRECTIONS, CLAIM_FRICTION_MODELS,
                      DEFAULT_H0_SOURCE, EXPERIMENT_ID, FRICTION_MODELS, H0_SOURCES, KINDS,
                      Problem, echo, name_problem)
 from .units import format_number as _n
+from .units import format_unit
 
 
 def check_table(frame: pd.DataFrame, kind: str, *, filename: str = "<table>",
@@ -180,7 +181,8 @@ def _check_perimeter(frame, rows, filename, p, notes):
     if len(distinct) < 3:
         p(None, None, f"a perimeter needs at least 3 distinct vertices, found {len(distinct)}")
         return frame, rows
-    if x[0] != x[-1] or y[0] != y[-1]:
+    appended = x[0] != x[-1] or y[0] != y[-1]
+    if appended:
         frame = pd.concat([frame, frame.iloc[[0]]], ignore_index=True)
         rows = rows + (rows[-1] + 1,)
         x = np.append(x, x[0])
@@ -188,12 +190,19 @@ def _check_perimeter(frame, rows, filename, p, notes):
         notes.append(f"{filename}: perimeter was open; closed it by repeating the first "
                      f"vertex (row {rows[0]}) at the end")
 
-    def end(k):
-        return rows[k + 1] if k + 1 < len(rows) else rows[0]
+    crossing = find_self_intersection(x, y)
+    if crossing is not None:
+        def row(k):  # the vertex appended to close an open ring is the first row's
+            return rows[0] if appended and k == len(rows) - 1 else rows[k]
 
-    for a, b in polygon_self_intersections(x, y):
-        p(a, None, f"perimeter is self-intersecting: edge from row {rows[a]} to row {end(a)} "
-                   f"meets edge from row {rows[b]} to row {end(b)}")
+        px, py = crossing.point
+        where = f"at ({_n(px)}, {_n(py)}) {format_unit(frame['x'].pint.units)}"
+        if crossing.edges is None:
+            p(None, None, f"perimeter is self-intersecting {where}")
+        else:
+            (a0, a1), (b0, b1) = crossing.edges
+            p(a0, None, f"perimeter is self-intersecting {where}: edge from row {row(a0)} "
+                        f"to row {row(a1)} meets edge from row {row(b0)} to row {row(b1)}")
     return frame, rows
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import codecs
 import os
+import re
 from dataclasses import dataclass
 from typing import Callable
 
@@ -261,3 +262,55 @@ def test_one_cutting_function_bounds_every_problem_line():
     assert line.startswith("f.csv, row 3, column '" + "c" * 80 + "…(+9920 chars)': mmm")
     assert len(line) <= MAX_LINE + len("…(+99999 chars)")
     assert len(str(TableError([Problem("f.csv", None, None, "m" * 10**6)] * 500))) < 60_000
+
+
+# --------------------------------------------------------------------------- bounded geometry
+def _comb(teeth: int = 1999, height: int = 100_000, cross: bool = False) -> str:
+    """A comb perimeter [mm] of ``4 teeth + 4`` vertices: long thin teeth on a base.
+
+    Its long edges share the bounding boxes of thousands of others, the case a uniform
+    binning of edges turns into a quadratic list of pairs.  ``cross`` leans one tooth's top
+    corner (row 4001) across the next tooth, onto that tooth's far edge (rows 4005-4006).
+    """
+    rows = []
+    for k in range(teeth):
+        rows += [(2 * k, 1), (2 * k, height), (2 * k + 1, height), (2 * k + 1, 1)]
+    rows += [(2 * teeth - 1, 0), (2 * teeth - 1, -1), (0, -1), (0, 0)]
+    if cross:
+        k = teeth // 2
+        rows[4 * k + 2] = (2 * k + 3, height - 5)
+    return "x,y\nmm,mm\n" + "".join(f"{a},{b}\n" for a, b in rows)
+
+
+@pytest.mark.parametrize("cross", [False, True], ids=["simple-ingested", "crossing-refused"])
+def test_comb_perimeter_of_8000_vertices_checked_in_bounded_memory(cross, tmp_path, capsys):
+    import tracemalloc
+
+    text = _comb(cross=cross)
+    assert text.count("\n") == 2 + 8000
+    # imports and first-call caches first, so that the peak below is the check's own
+    warm = make_experiment(tmp_path / "w", tables=PERIM_ONLY)
+    assert main(["ingest", str(warm), "--store", str(tmp_path / "ws")]) == 0
+    src = make_experiment(tmp_path / "e", tables={"perimeter": ("perimeter.csv", text)})
+    capsys.readouterr()
+    tracemalloc.start()
+    try:
+        code = main(["ingest", str(src), "--store", str(tmp_path / "store")])
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    err = capsys.readouterr().err
+    # a pair list over the edges that share bounding boxes would take gigabytes
+    assert peak < 128 * 2**20, peak
+    if not cross:
+        assert code == 0, err[:2000]
+        assert (tmp_path / "store").exists()
+    else:
+        assert code == 2, err[:2000]
+        # the first crossing GEOS meets: the leaning edge touches the far edge at its corner
+        found = re.search(r"e/perimeter\.csv, row 4000: perimeter is self-intersecting at "
+                          r"\(([^,]+), ([^)]+)\) millimeter: edge from row 4000 to row 4001 "
+                          r"meets edge from row 4005 to row 4006\n", err)
+        assert found, err[:2000]
+        assert abs(float(found[1]) - 2001) < 1e-6 and abs(float(found[2]) - 99_995) < 1e-6
+        assert not (tmp_path / "store").exists()

@@ -1,11 +1,15 @@
-"""The perimeter self-intersection test against a brute-force reference in exact integers."""
+"""The perimeter self-intersection test against a brute-force reference in exact integers.
+
+The test names one crossing (the first GEOS finds), not all of them: it must find one exactly
+when the reference finds any, and the pair it names must be one of the reference's.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from slumplab.labdata.geometry import polygon_self_intersections
+from slumplab.labdata.geometry import find_self_intersection, polygon_self_intersections
 
 
 def _reference(x, y):
@@ -50,7 +54,25 @@ def test_same_pairs_as_the_brute_force_reference(seed):
     x = rng.integers(-span, span + 1, n).astype(float)
     y = rng.integers(-span, span + 1, n).astype(float)
     x, y = np.append(x, x[0]), np.append(y, y[0])
-    assert polygon_self_intersections(x, y) == _reference(x, y)
+    _agrees(x, y)
+
+
+def _agrees(x, y):
+    """One pair of the reference's, exactly when it has any, meeting at the reported point."""
+    ref = _reference(x, y)
+    got = polygon_self_intersections(x, y)
+    assert (got == []) == (ref == [])
+    assert {tuple(sorted(pair)) for pair in got} <= {tuple(sorted(pair)) for pair in ref}
+    c = find_self_intersection(x, y)
+    assert (c is None) == (ref == [])
+    if c is not None:
+        px, py = c.point
+        for a, b in c.edges:   # the point lies on both edges (round-off of the crossing)
+            ax, ay, bx, by = x[a], y[a], x[b], y[b]
+            t = np.clip(((px - ax) * (bx - ax) + (py - ay) * (by - ay))
+                        / ((bx - ax) ** 2 + (by - ay) ** 2), 0.0, 1.0)
+            assert np.hypot(ax + t * (bx - ax) - px, ay + t * (by - ay) - py) < 1e-9
+            assert (x[a], y[a]) != (x[b], y[b])  # end is the next distinct vertex
 
 
 def test_simple_polygon_at_any_scale():
@@ -74,4 +96,5 @@ def test_long_edges_and_dense_vertices_together():
     assert polygon_self_intersections(x, y) == []
     y2 = y.copy()
     y2[-2] = 2.0                                  # the closing edge now cuts the first tooth
-    assert polygon_self_intersections(x, y2) == _reference(x, y2) != []
+    assert _reference(x, y2) != []
+    _agrees(x, y2)
