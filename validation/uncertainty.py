@@ -76,9 +76,7 @@ def case_values(case, rec) -> dict:
     if per is not None:
         poly = model_perimeter(rec.h, rec.x, rec.y, thr)
         if len(poly) >= 3:
-            # strips only at vertices and crossings: exact for simple outlines, and these
-            # values only enter differences between runs (the row's own IoU is the default)
-            out["perimeter_iou"] = polygon_iou(poly, per, max_strip=math.inf)
+            out["perimeter_iou"] = polygon_iou(poly, per)
             out["hausdorff"] = hausdorff(poly, per)
     if pins is not None:
         out["pin_rmse"] = profile_rmse(rec.h, rec.x, rec.y, pins)
@@ -348,8 +346,7 @@ def measurement_u(case, unc: dict, rec=None) -> dict:
         poly = model_perimeter(rec.h, rec.x, rec.y, thr)
         if un is not None and len(poly) >= 3:
             hi, lo = _shifted(per, un, 1.0), _shifted(per, un, -1.0)
-            out["perimeter_iou"] = abs(polygon_iou(poly, hi, max_strip=math.inf)
-                                       - polygon_iou(poly, lo, max_strip=math.inf)) / 2
+            out["perimeter_iou"] = abs(polygon_iou(poly, hi) - polygon_iou(poly, lo)) / 2
             out["hausdorff"] = abs(hausdorff(poly, hi) - hausdorff(poly, lo)) / 2
     if pins is not None and "depth" in upins:
         ok = np.isfinite(pins[:, 2])

@@ -1,6 +1,7 @@
 """validation.metrics on synthetic shapes whose answers are known in closed form."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -187,6 +188,96 @@ def test_hausdorff():
     assert abs(hausdorff(small, big) - math.sqrt(2)) < 1e-12
     assert hausdorff(small, big) == hausdorff(big, small)
     assert hausdorff(big, big) == 0.0
+
+
+def test_iou_of_outlines_that_cross_themselves_uses_the_even_odd_rule():
+    # a bow tie over the square it spans: two triangles of area 1 each, inside a square of 4
+    bow = np.array([[0, 0], [2, 2], [2, 0], [0, 2]], float)
+    assert abs(polygon_iou(bow, square(0, 0, 2.0)) - 0.5) < 1e-14
+    # a spike out of the square and back encloses nothing: the square itself
+    spike = np.array([[0, 0], [2, 0], [2, 2], [1, 2], [1, 3], [1, 2], [0, 2]], float)
+    assert abs(polygon_iou(spike, square(0, 0, 2.0)) - 1.0) < 1e-14
+    # no area on either side: no IoU
+    flat = np.array([[0, 0], [1, 0], [2, 0]], float)
+    assert math.isnan(polygon_iou(flat, flat[::-1]))
+    # max_strip is accepted and changes nothing
+    assert polygon_iou(bow, square(0.5, 0.5), max_strip=math.inf) == polygon_iou(bow, square(0.5, 0.5))
+
+
+def _clipped_area(subject, clip):
+    """Area of ``subject`` inside the convex anticlockwise polygon ``clip`` [m^2].
+
+    Sutherland-Hodgman, one half-plane of ``clip`` at a time: exact (to round-off) for any
+    subject polygon, convex or not, once the clip polygon is convex.
+    """
+    p = np.asarray(subject, float)
+    for a, b in zip(clip, np.roll(clip, -1, axis=0)):
+        e = b - a
+        q = np.roll(p, -1, axis=0)
+        dp = e[0] * (p[:, 1] - a[1]) - e[1] * (p[:, 0] - a[0])
+        dq = e[0] * (q[:, 1] - a[1]) - e[1] * (q[:, 0] - a[0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cut = p + (dp / (dp - dq))[:, None] * (q - p)
+        pin, qin = dp >= 0, dq >= 0
+        # each edge p -> q emits: both in: q; leaving: the cut; entering: the cut, then q
+        emit = [(pin & ~qin) | (~pin & qin), qin]
+        pts = np.stack([cut, q], axis=1)[np.stack(emit, axis=1)]
+        p = pts
+        if len(p) == 0:
+            return 0.0
+    return abs(polygon_area(p)) if len(p) >= 3 else 0.0
+
+
+def test_iou_of_a_40000_vertex_outline_is_exact_and_cheap():
+    # a lab outline of 40,000 vertices (a circle with radial noise: simple, not convex)
+    # against a convex model outline; the reference clips one by the other half-plane by
+    # half-plane.  The former scan line per vertex cost about n_a * n_b.
+    rng = np.random.default_rng(3)
+    th = np.linspace(0.0, 2.0 * np.pi, 40_000, endpoint=False)
+    r = 0.2 * (1.0 + 0.02 * rng.uniform(-1.0, 1.0, th.size))
+    lab = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    model = circle(0.205, 0.003, n=1000)
+    inter = _clipped_area(lab, model)
+    ref = inter / (abs(polygon_area(lab)) + abs(polygon_area(model)) - inter)
+    t0 = time.process_time()
+    got = polygon_iou(model, lab)
+    work = time.process_time() - t0          # CPU seconds of this process, not wall time
+    assert abs(got - ref) < 1e-12
+    assert work < 2.0, work
+
+
+def test_hausdorff_of_20000_vertex_outlines_is_exact_and_cheap():
+    # concentric regular 20,000-gons of radii 1 and 0.999 with vertices at the same angles:
+    # each outer vertex is R - r from the inner outline (its nearest point is the inner
+    # vertex), every other point closer, so H = R - r exactly, and both vertex sets are
+    # among the densified points.  Measuring every point against every edge cost n_a * n_b.
+    a, b = circle(1.0, n=20_000), circle(0.999, n=20_000)
+    t0 = time.process_time()
+    got = hausdorff(a, b)
+    work = time.process_time() - t0          # CPU seconds of this process, not wall time
+    assert abs(got - (1.0 - 0.999)) < 1e-12
+    assert work < 4.0, work
+
+
+def test_distance_to_outline_against_every_edge():
+    from slumplab.validation.agreement import distance_to_outline
+
+    rng = np.random.default_rng(5)
+    th = np.sort(rng.uniform(0.0, 2.0 * np.pi, 300))
+    r = 1.0 + 0.3 * rng.uniform(-1.0, 1.0, th.size)
+    poly = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    poly = np.vstack([poly, poly[:1], poly[:1]])          # closed, with a repeated vertex
+    pts = rng.uniform(-2.0, 2.0, (500, 2))
+    pts[:10] = poly[:10]                                    # on the outline: distance 0
+    # reference: every point projected onto every edge
+    a, e = poly[:-1], np.diff(poly, axis=0)
+    ee = np.einsum("ij,ij->i", e, e)
+    t = np.clip(np.einsum("pij,ij->pi", pts[:, None, :] - a[None], e)
+                / np.where(ee > 0, ee, 1.0), 0.0, 1.0)
+    ref = np.hypot(*(pts[:, None, :] - a[None] - t[..., None] * e[None]).transpose(2, 0, 1))
+    got = distance_to_outline(pts, poly)
+    assert np.max(np.abs(got - ref.min(axis=1))) < 1e-14
+    assert np.all(got[:10] == 0.0)
 
 
 def test_profile_rmse():
