@@ -64,14 +64,30 @@ def polygon_iou(a, b, max_strip: float | None = None) -> float:
     return min(1.0, max(0.0, area_i / area_u))
 
 
-def _densify(p: np.ndarray, spacing: float) -> np.ndarray:
-    """Points along a closed polyline, its vertices included, at most ``spacing`` apart [m]."""
+def _samples(p: np.ndarray, spacing: float) -> np.ndarray:
+    """Points on a closed polyline, at most ``spacing`` apart along it [m].
+
+    Where vertices are farther apart than ``spacing``, points are added along the edge;
+    where they are closer, only the first and the last vertex of each ``spacing`` of arc
+    length are kept (the arc between two kept vertices is then shorter than ``spacing``).
+    Every point of the polyline is thus within ``spacing / 2`` of a sample, along it and
+    so in the plane, and every sample lies on the polyline (no chord is ever sampled).
+    """
     seg = np.diff(p, axis=0)
     length = np.hypot(seg[:, 0], seg[:, 1])
-    n = np.maximum(1, np.ceil(length / spacing)).astype(np.int64)
-    k = np.repeat(np.arange(seg.shape[0]), n)
+    arc = np.concatenate([[0.0], np.cumsum(length)])
+    bucket = np.floor(arc / spacing)
+    keep = np.ones(p.shape[0], bool)
+    keep[1:-1] = (bucket[1:-1] != bucket[:-2]) | (bucket[1:-1] != bucket[2:])
+    kept = np.flatnonzero(keep)
+    q = p[kept]
+    step = np.diff(q, axis=0)
+    # only a real edge (consecutive vertices) is subdivided; a shortcut is sampled at its ends
+    edge = np.diff(kept) == 1
+    n = np.where(edge, np.maximum(1, np.ceil(length[kept[:-1]] / spacing)), 1).astype(np.int64)
+    k = np.repeat(np.arange(step.shape[0]), n)
     t = (np.arange(k.size) - np.repeat(np.cumsum(n) - n, n)) / n[k]
-    return np.vstack([p[k] + seg[k] * t[:, None], p[-1:]])
+    return np.vstack([q[k] + step[k] * t[:, None], q[-1:]])
 
 
 def distance_to_outline(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
@@ -110,10 +126,14 @@ def distance_to_outline(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
 def hausdorff(a, b, spacing: float | None = None) -> float:
     """Symmetric Hausdorff distance between two polygon boundaries [m].
 
-    Each boundary is densified to points at most ``spacing`` apart (its vertices included)
-    and each point's exact distance to the other boundary is taken from an STRtree of that
-    boundary's edges (:func:`distance_to_outline`).  That distance is 1-Lipschitz along a
-    boundary, so the result lies in ``[H - spacing / 2, H]`` for the exact distance ``H``.
+    Each boundary is sampled at points at most ``spacing`` apart along it (added along
+    edges longer than that, a subset of the vertices where they are closer; see
+    :func:`_samples`) and each sample's exact distance to the other boundary is taken
+    from an STRtree of that boundary's edges (:func:`distance_to_outline`).  That
+    distance is 1-Lipschitz along a boundary and every boundary point is within
+    ``spacing / 2`` of a sample, so the result lies in ``[H - spacing / 2, H]`` for the
+    exact distance ``H``; it is ``H`` itself (to round-off) when ``H`` is attained at
+    a sample, e.g. at a vertex of a polygon whose edges are all longer than ``spacing``.
 
     ``shapely.hausdorff_distance`` is not used: GEOS computes it by measuring every
     (densified) point of one geometry against every edge of the other, a cost of
@@ -139,8 +159,8 @@ def hausdorff(a, b, spacing: float | None = None) -> float:
         spacing = per / 2000.0
     if not spacing > 0:
         raise ValueError("spacing must be positive")
-    da = distance_to_outline(_densify(pa, spacing), pb).max()
-    db = distance_to_outline(_densify(pb, spacing), pa).max()
+    da = distance_to_outline(_samples(pa, spacing), pb).max()
+    db = distance_to_outline(_samples(pb, spacing), pa).max()
     return float(max(da, db))
 
 

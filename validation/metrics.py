@@ -24,7 +24,8 @@ bounds).
 A lab record is a perimeter polygon (n, 2) and/or pin depths (n, 3: x, y, depth), in the
 same frame.  Quantities a record cannot give are NaN (never zero, never a guess).
 
-Pure numpy/scipy/matplotlib (contourpy); units are stripped before these functions.
+Pure numpy/scipy/matplotlib (contourpy), with shapely for the agreement measures of
+:mod:`validation.agreement`; units are stripped before these functions.
 """
 
 from __future__ import annotations

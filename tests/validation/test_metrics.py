@@ -259,6 +259,60 @@ def test_hausdorff_of_20000_vertex_outlines_is_exact_and_cheap():
     assert work < 4.0, work
 
 
+def test_hausdorff_of_dense_noisy_outlines_is_within_its_stated_bound():
+    # vertices far denser than the sampling step, so only a subset of them is sampled: the
+    # answer must stay in [H - spacing / 2, H]; the reference measures points four times
+    # denser (all vertices and more) against every edge, so it is in [H - spacing / 8, H]
+    rng = np.random.default_rng(11)
+
+    def outline(n, r, amp, xc):
+        th = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+        rr = r * (1.0 + amp * rng.uniform(-1.0, 1.0, n))
+        p = np.column_stack([xc + rr * np.cos(th), rr * np.sin(th)])
+        return np.vstack([p, p[:1]])
+
+    def reference(p, q, step):
+        seg = np.diff(p, axis=0)
+        n = np.maximum(1, np.ceil(np.hypot(*seg.T) / step)).astype(int)
+        pts = np.vstack([p[k] + seg[k] * (np.arange(n[k])[:, None] / n[k])
+                         for k in range(len(seg))])
+        ax, ay = q[:-1, 0], q[:-1, 1]
+        ex, ey = np.diff(q[:, 0]), np.diff(q[:, 1])
+        ee = ex * ex + ey * ey
+        qx, qy = pts[:, :1] - ax, pts[:, 1:] - ay
+        t = np.clip((qx * ex + qy * ey) / ee, 0.0, 1.0)
+        return float(np.sqrt(np.min((qx - t * ex) ** 2 + (qy - t * ey) ** 2, axis=1)).max())
+
+    for amp, xc in ((0.01, 0.02), (0.05, 0.0)):
+        a, b = outline(1200, 1.0, amp, xc), outline(800, 0.95, amp, 0.0)
+        spacing = 0.03
+        got = hausdorff(a, b, spacing=spacing)
+        ref = max(reference(a, b, spacing / 4), reference(b, a, spacing / 4))
+        assert ref - spacing / 2 <= got <= ref + spacing / 8
+
+
+def test_hausdorff_samples_lie_on_the_outline_and_cover_it():
+    from scipy.spatial import cKDTree
+
+    from slumplab.validation.agreement import _samples, distance_to_outline
+
+    # dense noisy vertices on most of the outline, and three long straight edges
+    rng = np.random.default_rng(13)
+    th = np.linspace(0.0, 1.5 * np.pi, 5000)
+    arc = np.column_stack([np.cos(th), np.sin(th)]) * (1 + 0.001 * rng.uniform(-1, 1, (5000, 1)))
+    p = np.vstack([arc, [[0.0, -2.0], [1.5, -2.0], [1.5, 0.0]], arc[:1]])
+    spacing = 0.02
+    q = _samples(p, spacing)
+    assert np.array_equal(q[0], p[0]) and np.array_equal(q[-1], p[-1])
+    assert distance_to_outline(q, p).max() < 1e-12           # every sample on the outline
+    assert len(q) < len(p) / 2                              # the dense vertices thinned out
+    # every point of the outline (a fine walk along every edge) within spacing / 2 of one
+    seg = np.diff(p, axis=0)
+    n = np.maximum(1, np.ceil(np.hypot(*seg.T) / (spacing / 20))).astype(int)
+    walk = np.vstack([p[k] + seg[k] * (np.arange(n[k])[:, None] / n[k]) for k in range(len(seg))])
+    assert cKDTree(q).query(walk)[0].max() <= spacing / 2 + 1e-12
+
+
 def test_distance_to_outline_against_every_edge():
     from slumplab.validation.agreement import distance_to_outline
 
