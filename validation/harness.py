@@ -242,8 +242,8 @@ def _refine_for_accuracy(cases, per_case, case_rows, accuracy, budget_s, t0, mod
     A case is done when ``k u_num <= accuracy * tolerance`` for each of its comparisons
     with a measurement (:func:`_accuracy_ratio`).  Each round halves the cell size of the
     cases not done (so their study adds one run at a quarter of the old size, the others
-    being cached), if the round's predicted time (each case's finest run times
-    ``2^cost_exponent``) fits in what is left of ``budget_s``.  ``per_case`` is updated in
+    being cached), cheapest first, as many as their predicted times (each case's finest run
+    times ``2^cost_exponent``) fit in what is left of ``budget_s``.  ``per_case`` is updated in
     place with the refined rows; the returned dict says, per case, the cell size reached,
     the worst ratio and whether the target was met.
     """
@@ -252,6 +252,7 @@ def _refine_for_accuracy(cases, per_case, case_rows, accuracy, budget_s, t0, mod
     state = {c.case_id: {"case": c, "records": records, "rounds": 0} for c in cases}
     stop = ""
     while True:
+        stop = ""
         todo = [st for st in state.values()
                 if _accuracy_ratio(per_case[st["case"].case_id][0], k) > accuracy]
         if not todo:
@@ -260,15 +261,28 @@ def _refine_for_accuracy(cases, per_case, case_rows, accuracy, budget_s, t0, mod
         if not todo:
             stop = f"the finest cell size ({ACCURACY_FINEST_DX * 1e3:g} mm) reached"
             break
-        predicted = 0.0
+        # the cheapest refinements first, as many as the budget left allows
+        cost = {}
         for st in todo:
             fine = unc.judged_record(st["case"], st["records"], mode)
-            predicted += (fine.wall_time if fine is not None else 0.0) * 2.0 ** q
+            cost[st["case"].case_id] = (fine.wall_time if fine is not None else 0.0) * 2.0 ** q
+        todo.sort(key=lambda st: cost[st["case"].case_id])
         left = budget - (time.monotonic() - t0)
-        if predicted > left:
-            stop = (f"the next refinement would take about {predicted:.0f} s, more than the "
-                    f"{max(left, 0.0):.0f} s left of the budget")
+        fits, total = [], 0.0
+        for st in todo:
+            if total + cost[st["case"].case_id] > left:
+                break
+            fits.append(st)
+            total += cost[st["case"].case_id]
+        if not fits:
+            stop = (f"the next refinement would take about {cost[todo[0]['case'].case_id]:.1f} s"
+                    f" for the cheapest case, more than the {max(left, 0.0):.1f} s left of the "
+                    "budget")
             break
+        if len(fits) < len(todo):
+            stop = (f"{len(todo) - len(fits)} case(s) not refined further: their next "
+                    "refinement did not fit in the budget left")
+        todo = fits
         new_jobs = {}
         for st in todo:
             c = st["case"]
