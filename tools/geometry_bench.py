@@ -3,7 +3,7 @@
 usage: python tools/geometry_bench.py [--vertices N] [--front-rows N] [--skip STEPS]
                                       [--timeout S] [--keep DIR]
 
-A developer's benchmark, not a test (issue 23, Deliver 1).  It writes one synthetic
+A developer's benchmark of large legal inputs, not a test.  It writes one synthetic
 experiment into a temporary store: a release like the paper's (0.5 kg of 100 um ballotini,
 r0 = 5 cm, on a flat bed), a perimeter of ``--vertices`` vertices (default 100,000) and a
 front series of ``--front-rows`` rows (default 1,000,000; 0 for none).  The perimeter is a closed

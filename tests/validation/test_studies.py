@@ -1,4 +1,4 @@
-"""The studies of issue 5: accuracy against cost, and the stability of hard cases.
+"""The studies: accuracy against cost, and the stability of hard cases.
 
 The default run holds a fast subset (coarse grids, a handful of cases, first-order HLLC);
 the full studies are marked ``slow``.
