@@ -3,7 +3,7 @@
 The layers are subpackages — :mod:`slumplab.labdata` (units, tables, the store),
 :mod:`slumplab.model` (the solver, SI floats only), :mod:`slumplab.validation` (metrics,
 cases, harness, uncertainty) and :mod:`slumplab.reports` (figures, reports, the CLI) — and
-:mod:`slumplab.paper` holds the paper's parameter set.  The names below are the notebook
+:mod:`slumplab.model.paper` holds the paper's parameter set.  The names below are the notebook
 API; they are imported on first use, so ``import slumplab`` is cheap.
 """
 

@@ -8,7 +8,7 @@ Usage::
 The folder is an ordinary experiment folder (experiment.toml + perimeter, profile and front
 tables) whose measurements are the solver's deposit at a fine grid with known, seeded
 Gaussian noise.  It is NOT a lab measurement: its experiment.toml and README.md say so.
-The generator is tests/twins.py.
+The generator is :mod:`slumplab.twins`.
 """
 
 from __future__ import annotations
@@ -17,11 +17,8 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-
-from twins import SYNTHETIC_NOTE, Twin, write_folder  # noqa: E402
-
-from slumplab.validation.units import parse_length  # noqa: E402
+from slumplab.twins import SYNTHETIC_NOTE, Twin, write_folder
+from slumplab.validation.units import parse_length
 
 
 def main(argv=None) -> int:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import pandas as pd
 import pint
 
+from .heights import model_h0
 from .schema import DEFAULT_H0_SOURCE, H0_SOURCES
 from .units import Q_
 
@@ -37,7 +38,7 @@ class Release:
         Stated aspect ratio A = h0/r0 [dimensionless]; None when not stated.
     h0_source : str
         Which height a simulation uses: ``measured``, ``stated_aspect_ratio`` or
-        ``mass_volume`` (see :func:`labdata.checks.model_h0`).
+        ``mass_volume`` (see :func:`labdata.heights.model_h0`).
     origin : str
         ``"bundled:<dataset>"`` or ``"user"``.
     source, notes : str
@@ -63,8 +64,7 @@ class Release:
 
     @property
     def h0_model(self) -> pint.Quantity:
-        """The initial height a simulation should use [cm] (see :func:`labdata.checks.model_h0`)."""
-        from .checks import model_h0
+        """The initial height a simulation should use [cm] (see :func:`labdata.heights.model_h0`)."""
         return model_h0(self)
 
     @classmethod

@@ -15,12 +15,11 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Union
 
-from slumplab import paper
+from slumplab.model import paper
 
-from .inputs import (check_annotated, check_outputs, check_releases, integer, kind_of,
-                     raise_problems, real, show)
+from .inputs import check_annotated, integer, kind_of, raise_problems, real, show
 
-#: Gravitational acceleration used by default [m s^-2] (:data:`slumplab.paper.G`).
+#: Gravitational acceleration used by default [m s^-2] (:data:`slumplab.model.paper.G`).
 G_STANDARD = paper.G
 
 #: The largest CFL number for which the unsplit first-order update keeps depth non-negative.
@@ -476,3 +475,62 @@ def cylinder_height(mass: float, bulk_density: float, r0: float) -> float:
         Cylinder radius [m].
     """
     return mass / (bulk_density * math.pi * r0 * r0)
+
+
+def check_releases(scene, problems: list, domain: bool) -> None:
+    """Each release: plain finite numbers, positive size and height, and on the plane.
+
+    A cylinder or cone must have its centre inside the domain and a box must overlap it
+    (``domain`` False skips the position checks when the grid itself is invalid).
+    """
+    rels = scene.releases
+    if not isinstance(rels, tuple) or not rels:
+        problems.append("a scene needs at least one release (a tuple of Cylinder, Box or Cone)")
+        return
+    lx = scene.nx * scene.dx if domain else None
+    ly = scene.ny * scene.dx if domain else None
+    for k, rel in enumerate(rels):
+        tag = f"releases[{k}]"
+        if not isinstance(rel, (Cylinder, Box, Cone)):
+            problems.append(f"{tag} must be a Cylinder, Box or Cone, got {kind_of(rel)}")
+            continue
+        name = type(rel).__name__
+        before = len(problems)
+        for f in fields(rel):
+            real(f"{tag} ({name}).{f.name}", getattr(rel, f.name), problems)
+        if len(problems) > before:
+            continue
+        real(f"{tag} ({name}).height", rel.height, problems, lo=0.0, lo_open=True,
+             hi=MAX_DEPTH, what="the release height [m]")
+        if isinstance(rel, Box):
+            if not (rel.x0 < rel.x1 and rel.y0 < rel.y1):
+                problems.append(f"{tag} (Box) needs x0 < x1 and y0 < y1, got "
+                                f"{show((rel.x0, rel.x1, rel.y0, rel.y1))} m")
+            elif domain and (rel.x1 <= 0 or rel.x0 >= lx or rel.y1 <= 0 or rel.y0 >= ly):
+                problems.append(f"{tag} (Box) lies outside the {lx:g} m x {ly:g} m plane")
+            continue
+        real(f"{tag} ({name}).radius", rel.radius, problems, lo=0.0, lo_open=True,
+             what="the radius [m]")
+        if domain and not (0 < rel.x < lx and 0 < rel.y < ly):
+            problems.append(f"{tag} ({name}) centre ({show(rel.x)}, {show(rel.y)}) m lies "
+                            f"outside the {lx:g} m x {ly:g} m plane (0 <= x <= {lx:g} m "
+                            f"down-slope, 0 <= y <= {ly:g} m across)")
+
+
+def check_outputs(out, problems: list) -> None:
+    """The Outputs record: a bool, an optional positive threshold, finite times >= 0."""
+    if not isinstance(out, Outputs):
+        problems.append(f"outputs must be an Outputs record, got {kind_of(out)}")
+        return
+    check_annotated(out, problems, skip=("snapshot_times",))
+    if out.front_threshold is not None:
+        real("Outputs.front_threshold", out.front_threshold, problems, lo=0.0, lo_open=True,
+             what="a depth [m]")
+    times = out.snapshot_times
+    if not isinstance(times, (tuple, list)):
+        problems.append("Outputs.snapshot_times must be a tuple of times [s], got "
+                        f"{kind_of(times)}")
+        return
+    vals = [real(f"Outputs.snapshot_times[{k}]", t, problems, lo=0.0) for k, t in enumerate(times)]
+    if None not in vals:
+        object.__setattr__(out, "snapshot_times", tuple(vals))

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from . import __version__
+from slumplab._version import __version__
 from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
 from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene

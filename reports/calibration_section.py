@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from slumplab import __version__
 
-from .document import Figure, Paragraph, Section, Table
+from .blocks import Figure, Paragraph, Section, Table
 
 GRID_NOTE = ("The intervals cover the measurement noise and the solver's run-to-run noise, "
              "not the grid: the fitted angles carry the bias of the resolution they were "

@@ -36,7 +36,8 @@ def style():
         yield
 
 
-def _ax(ax, figsize=(5.0, 3.6)):
+def axes_or_new(ax, figsize=(5.0, 3.6)):
+    """The given axes, or the axes of a new figure of ``figsize`` [in] when ``ax`` is None."""
     if ax is None:
         ax = Figure(figsize=figsize).add_subplot()
     return ax
@@ -59,7 +60,7 @@ def deposit_contours(h, x, y, *, levels=None, perimeter=None, model_outline=None
     model_outline : numpy.ndarray, optional
         The model edge contour (n, 2) [m] at the edge threshold.
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     h = np.asarray(h)
     hmax = float(h.max()) if h.size else 0.0
     if levels is None:
@@ -105,7 +106,7 @@ def centreline_profile(x, profiles, *, pins=None, ax=None, title=""):
     pins : numpy.ndarray, optional
         (n, 3) x, y, depth [m] of the pins.
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     xmin, xmax = math.inf, -math.inf
     for label, prof, *own_x in profiles:
         prof = np.asarray(prof)
@@ -138,7 +139,7 @@ def front_series(fronts, *, lab=None, ax=None, title=""):
     lab : numpy.ndarray, optional
         Measured (m, 2) time [s], front position [m].
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     for label, f in fronts:
         f = np.asarray(f)
         if f.size:
@@ -163,7 +164,7 @@ def runout_vs_mass(points, *, ax=None, title="x_d against M (Fig. 12)"):
         Each ``{"slope_deg", "mass", "x_d", "source"}`` with ``source`` "model: <label>" or
         "lab"; ``x_d`` [m], ``mass`` [kg].
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     slopes = sorted({round(p["slope_deg"], 3) for p in points})
     colors = matplotlib.colormaps["plasma"](np.linspace(0.05, 0.85, max(len(slopes), 1)))
     for color, th in zip(colors, slopes):
@@ -192,7 +193,7 @@ def aspect_vs_slope(points, *, ax=None, title="y_inf/x_inf against slope (Fig. 1
     points : list of dict
         Each ``{"slope_deg", "mass", "aspect_ratio", "source"}``.
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     masses = sorted({p["mass"] for p in points})
     colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.9, max(len(masses), 1)))
     for color, M in zip(colors, masses):
@@ -223,7 +224,7 @@ def error_heatmap(matrix, row_labels, col_labels, *, ax=None,
     row_labels, col_labels : list of str
     """
     m = np.asarray(matrix, dtype=float)
-    ax = _ax(ax, figsize=(max(4.0, 0.45 * len(col_labels) + 2), max(2.5, 0.3 * len(row_labels) + 1.5)))
+    ax = axes_or_new(ax, figsize=(max(4.0, 0.45 * len(col_labels) + 2), max(2.5, 0.3 * len(row_labels) + 1.5)))
     if m.size == 0 or not np.isfinite(m).any():
         ax.text(0.5, 0.5, "no measured comparisons", ha="center", va="center",
                 transform=ax.transAxes)
@@ -252,7 +253,7 @@ def scaling_plot(xs, ys, *, labels=None, fit=None, ax=None, xlabel="", ylabel=""
     fit : dict, optional
         ``{"exponent", "prefactor"}``.
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     xs, ys = np.asarray(xs, float), np.asarray(ys, float)
     groups = sorted(set(labels)) if labels is not None else [None]
     for g in groups:
@@ -288,7 +289,7 @@ def error_vs_time(points, *, pareto=None, tolerance=None, ax=None, metric="", ti
     metric : str
         Name of the error measure (axis label).
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     pts = [p for p in points if p.get("error") is not None and p.get("wall_time_s") is not None
            and p["error"] > 0 and p["wall_time_s"] > 0
            and math.isfinite(p["error"]) and math.isfinite(p["wall_time_s"])]

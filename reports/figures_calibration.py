@@ -1,4 +1,4 @@
-"""Figures of a friction calibration (from :func:`validation.calibration_ci.calibrate`'s result).
+"""Figures of a friction calibration (from :func:`validation.calibration.intervals.calibrate`'s result).
 
 Nothing here runs the solver: every point drawn is a parameter set the calibration already
 evaluated (Table II sets, refinement steps, finite differences, profile points).
@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 
 from . import figures as F
-from slumplab.validation.calibration_ci import CHI2_95
+from slumplab.validation.calibration.intervals import CHI2_95
 
 
 def objective_along_delta(law_result: dict, ax=None):
     """Coulomb: chi^2 of every evaluated delta, the fit and its 95 % interval."""
-    ax = F._ax(ax)
+    ax = F.axes_or_new(ax)
     ev = np.array(sorted(law_result["evaluations"]))
     ax.plot(ev[:, 0], ev[:, 1], ".-", color="0.3", label="evaluated")
     t2 = law_result["table2"]
@@ -36,7 +36,7 @@ def objective_along_delta(law_result: dict, ax=None):
 def objective_contour(law_result: dict, ax=None):
     """mu(I): log chi^2 over (delta_s, delta_2), interpolated between the evaluated sets,
     with the Table II grid and the fit marked."""
-    ax = F._ax(ax)
+    ax = F.axes_or_new(ax)
     ev = np.array(law_result["evaluations"])
     if ev.shape[1] > 3:   # I0 fitted too: the lowest chi^2 over I0 at each (delta_s, delta_2)
         low: dict = {}
@@ -68,7 +68,7 @@ def objective_contour(law_result: dict, ax=None):
 
 def residual_plot(law_result: dict, ax=None):
     """Normalised residuals per measurement, coloured by quantity."""
-    ax = F._ax(ax, figsize=(6.0, 3.2))
+    ax = F.axes_or_new(ax, figsize=(6.0, 3.2))
     rows = law_result["residuals"]
     qs = list(dict.fromkeys(r["quantity"] for r in rows))
     for q in qs:
@@ -84,7 +84,7 @@ def residual_plot(law_result: dict, ax=None):
 
 def profile_plot(law_result: dict, name: str, ax=None):
     """Profile likelihood of one parameter: chi^2 - chi^2_min against its value."""
-    ax = F._ax(ax)
+    ax = F.axes_or_new(ax)
     pts = np.array(law_result["profiles"][name])
     chi2 = law_result["objective"]["chi2"]
     ax.plot(pts[:, 0], pts[:, 1] - chi2, "o-", ms=3)

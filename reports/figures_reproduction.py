@@ -2,7 +2,7 @@
 
 Every plot function takes the numbers to draw and an ``ax=`` and returns the axes, as in
 :mod:`reports.figures`; nothing here simulates or computes a metric (the reproduction
-tier did that, :mod:`validation.reproduction`).  :func:`reproduction_figures` builds the
+tier did that, :mod:`validation.tiers.reproduction`).  :func:`reproduction_figures` builds the
 list of captioned :class:`reports.document.Figure` of a harness result, which
 :func:`reports.figures_validate.build_figures` files under the "reproduction" key.
 """
@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from .document import Figure
-from .figures import _ax, new_figure, render_png_base64, style
+from .blocks import Figure
+from .figures import axes_or_new, new_figure, render_png_base64, style
 
 
 def profile_curves(curves, *, ax=None, xlabel="x [cm]", title="", xlim=None):
@@ -27,7 +27,7 @@ def profile_curves(curves, *, ax=None, xlabel="x [cm]", title="", xlim=None):
     xlim : (float, float), optional
         Horizontal range [m].
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     for label, x, h in curves:
         ax.plot(np.asarray(x) * 100, np.asarray(h) * 1000, label=label)
     if xlim is not None:
@@ -49,7 +49,7 @@ def normalised_fronts(curves, *, ax=None, title="Normalised front position (Fig.
     curves : list of (str, array_like, array_like)
         Label, ``t/t_inf`` and normalised position [-].
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     for label, t, x in curves:
         ax.plot(t, x, label=label)
     ax.set_xlabel("t / t_inf")
@@ -73,7 +73,7 @@ def yx_collapse(eps_over_lambda, yx, groups, *, coefficients=None, ax=None,
     coefficients : sequence of float, optional
         Polynomial of ln(y/x) in ln(eps/lambda), highest power first.
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     x = np.asarray(eps_over_lambda, float)
     y = np.asarray(yx, float)
     for g in sorted(set(groups)):

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .figures import _ax
+from .figures import axes_or_new
 
 _COLOURS = {"pass": "tab:green", "fail": "tab:red", "inconclusive": "tab:orange"}
 
@@ -43,7 +43,7 @@ def error_bands(rows, *, metric: str, k: float = 2.0, ax=None, title: str | None
     -------
     matplotlib.axes.Axes
     """
-    ax = _ax(ax, figsize=(7, 3.5))
+    ax = axes_or_new(ax, figsize=(7, 3.5))
     g = (lambda r, key: r.get(key) if isinstance(r, dict) else getattr(r, key))
     rows = [r for r in rows if g(r, "verdict") in _COLOURS]
     kind = g(rows[0], "kind") if rows else "relative"
@@ -86,7 +86,7 @@ def budget_bars(labels, budgets, *, unit: str = "", ax=None, title: str | None =
     -------
     matplotlib.axes.Axes
     """
-    ax = _ax(ax, figsize=(7, 3.5))
+    ax = axes_or_new(ax, figsize=(7, 3.5))
     x = np.arange(len(labels))
     w = 0.27
     for j, (key, colour) in enumerate((("u_num", "tab:blue"), ("u_input", "tab:purple"),

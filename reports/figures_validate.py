@@ -16,7 +16,7 @@ import numpy as np
 from slumplab.validation.metrics import model_perimeter
 
 from . import figures as F
-from .document import Figure
+from .blocks import Figure
 from .figures_reproduction import reproduction_drafts
 
 #: Section keys of :func:`build_figures`, as :func:`~slumplab.reports.document.build_document`

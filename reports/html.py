@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import html
 
-from .document import Document, Figure, Paragraph, Section, Table, cell_text
+from .blocks import Document, Figure, Paragraph, Section, Table, cell_text
 
 _CSS = """
 body{font-family:system-ui,sans-serif;margin:2em;max-width:1200px;color:#222}

@@ -8,8 +8,8 @@ from the input data cannot break a table.
 
 from __future__ import annotations
 
-from .document import (Document, Figure, Paragraph, Section, Table, cell_text,
-                       cost_study_section, stability_study_section)
+from .blocks import Document, Figure, Paragraph, Section, Table, cell_text
+from .document import cost_study_section, stability_study_section
 
 
 def _md(v) -> str:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from .document import Figure, Paragraph, Section, Table
+from .blocks import Figure, Paragraph, Section, Table
 
 RULE = (
     "Each comparison has the error E = S - D (model minus lab) and the validation uncertainty "

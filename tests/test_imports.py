@@ -4,8 +4,8 @@ labdata ──┐
           ├──► validation ──► reports (+ CLI)
 model   ──┘
 
-Every layer may import the leaf modules ``slumplab.paper`` (the paper's parameter set) and
-``slumplab._version``.  The test parses every module of the installed packages (ast, not
+Every layer may import the leaf module ``slumplab._version``; the paper's parameter set is
+``slumplab.model.paper``, below every layer that uses it.  The test parses every module of the installed packages (ast, not
 import) and fails on an import that points the wrong way; model may import only numpy,
 numba and the standard library, with one documented exception: ``slumplab.model.export``
 may import xarray, lazily, to turn a result into a Dataset.  It also checks that nothing
@@ -26,7 +26,7 @@ import pytest
 
 LAYERS = ("labdata", "model", "validation", "reports")
 #: leaf modules of the root package that every layer may import
-LEAVES = {"paper", "_version"}
+LEAVES = {"_version"}
 #: layer -> layers it may import
 ALLOWED = {
     "labdata": {"labdata"},
@@ -125,9 +125,9 @@ def test_the_checker_catches_a_wrong_arrow(tmp_path):
     """The walker must see an offending import (so the test above can fail)."""
     f = tmp_path / "bad.py"
     f.write_text("import pandas\nfrom slumplab.reports.cli import main\nfrom . import x\n"
-                 "from slumplab import paper, validation\nimport slumplab\n")
+                 "from slumplab import _version, validation\nimport slumplab\n")
     assert list(_imports(f, "slumplab.model.bad")) == [
-        ("pandas", 1), ("reports", 2), ("model", 3), ("paper", 4), ("validation", 4),
+        ("pandas", 1), ("reports", 2), ("model", 3), ("_version", 4), ("validation", 4),
         ("slumplab", 5)]
 
 
@@ -151,3 +151,140 @@ def test_tests_run_against_the_installed_package():
     if os.environ.get("CI") != "true":
         pytest.skip("only checked in CI, where the package is installed non-editable")
     assert "site-packages" in model.__file__, model.__file__
+
+
+# --------------------------------------------------------------------------- module graph
+def _graph_modules():
+    """``{module name: source path}`` of every module of the installed package."""
+    import slumplab
+
+    out = {"slumplab": Path(slumplab.__file__)}
+    for info in pkgutil.iter_modules(slumplab.__path__, prefix="slumplab."):
+        if not info.ispkg:
+            out[info.name] = Path(importlib.util.find_spec(info.name).origin)
+    out.update({m: p for _, m, p in MODULES})
+    return out
+
+
+def _resolve(modname: str, path: Path, node: ast.ImportFrom) -> str:
+    """The absolute module a ``from ... import`` statement reads from."""
+    if not node.level:
+        return node.module or ""
+    base = modname.split(".")
+    if path.name != "__init__.py":
+        base = base[:-1]
+    base = base[:len(base) - (node.level - 1)]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
+def module_graph(mods: dict) -> tuple[dict, list]:
+    """Import edges between the modules (every import statement, late ones included) and
+    the private names one module takes from another.
+
+    Returns
+    -------
+    edges : dict of str to set of str
+        Module -> the package modules it imports.
+    private : list of str
+        ``"importer: module.name"`` for each name beginning with one underscore (dunder
+        names such as ``__version__`` are public protocol) imported from, or read as an
+        attribute of, another package module.
+    """
+    edges = {m: set() for m in mods}
+    private = []
+    for m, p in mods.items():
+        tree = ast.parse(p.read_text(encoding="utf-8"), filename=str(p))
+        aliases = {}  # local name -> package module it is bound to
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name in mods:
+                        edges[m].add(a.name)
+                        if a.asname:
+                            aliases[a.asname] = a.name
+            elif isinstance(node, ast.ImportFrom):
+                src = _resolve(m, p, node)
+                for a in node.names:
+                    sub = f"{src}.{a.name}"
+                    if sub in mods:
+                        edges[m].add(sub)
+                        aliases[a.asname or a.name] = sub
+                        continue
+                    if src in mods and src != m:
+                        edges[m].add(src)
+                        if a.name.startswith("_") and not a.name.startswith("__"):
+                            private.append(f"{m}: {src}.{a.name}")
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                    and node.value.id in aliases and node.attr.startswith("_") \
+                    and not node.attr.startswith("__") and aliases[node.value.id] != m:
+                private.append(f"{m}: {aliases[node.value.id]}.{node.attr}")
+    return edges, private
+
+
+def import_cycles(edges: dict) -> list:
+    """The strongly connected components of more than one module (Tarjan), each sorted.
+
+    A package's ``__init__`` importing its own submodules is not a cycle unless a submodule
+    imports the package back.
+    """
+    index, low, stack, on, found = {}, {}, [], set(), []
+    counter = [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in sorted(edges.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return sorted(found)
+
+
+GRAPH = _graph_modules()
+
+
+def test_no_import_cycles():
+    edges, _ = module_graph(GRAPH)
+    assert import_cycles(edges) == []
+
+
+def test_no_private_names_across_modules():
+    _, private = module_graph(GRAPH)
+    assert private == []
+
+
+def test_the_cycle_and_private_checks_can_fail(tmp_path):
+    """Three modules with a cycle through a late import and a private name taken across."""
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("from pkg.b import g\n_h = 1\n")
+    (pkg / "b.py").write_text("def g():\n    from . import c\n    return c.f()\n")
+    (pkg / "c.py").write_text("import pkg.a as A\nfrom .a import _h\n"
+                             "def f():\n    return A._h\n")
+    mods = {"pkg": pkg / "__init__.py", "pkg.a": pkg / "a.py", "pkg.b": pkg / "b.py",
+            "pkg.c": pkg / "c.py"}
+    edges, private = module_graph(mods)
+    assert import_cycles(edges) == [["pkg.a", "pkg.b", "pkg.c"]]
+    assert private == ["pkg.c: pkg.a._h", "pkg.c: pkg.a._h"]
+    del edges["pkg.c"]
+    assert import_cycles(edges) == []

@@ -1,19 +1,17 @@
-"""The twin generator (tests/twins.py): ingests cleanly, its noise is what was asked, zero
+"""The twin generator (slumplab.twins): ingests cleanly, its noise is what was asked, zero
 noise reproduces the model, and the same seed gives the same bytes."""
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from twins import Twin, clean_measurements, fine_run, ingest_twin, write_folder  # noqa: E402
+from slumplab.twins import Twin, clean_measurements, fine_run, ingest_twin, write_folder
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.labdata.store import open_store
 from slumplab.validation.metrics import default_edge_threshold, field_metrics, lab_metrics
 from slumplab.validation.units import measurements_si, row_uncertainties_si

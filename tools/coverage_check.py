@@ -6,7 +6,7 @@ A developer's tool.  REFS.json is what ``tools/refs_table.py --json`` writes fro
 of ``tools/converged_refs.py``.  For each case it takes the reference as the finest
 order-2 run of the ladder, and for each grid-study design (``coarsen``: dx, 2dx, 4dx
 judged at dx; ``refine``: 2dx, dx, dx/2 judged at dx/2; ``refine4``: dx, dx/2, dx/4
-judged at dx/4) it runs :func:`slumplab.validation.gci.grid_study` on the three grids and
+judged at dx/4) it runs :func:`slumplab.validation.uncertainty.gci.grid_study` on the three grids and
 asks whether ``|phi_judged - phi_ref| <= gci``.  Rows whose u_num is not estimable are
 counted apart; a reference that is not at least twice finer than the judged grid is
 skipped.
@@ -20,7 +20,7 @@ import math
 import sys
 from collections import defaultdict
 
-from slumplab.validation import gci as gcimod
+from slumplab.validation.uncertainty import gci as gcimod
 
 METRICS = ("x_d", "x_up", "y_inf", "aspect_ratio", "h_inf")
 DESIGNS = {"coarsen": (1, 2, 4), "refine": (0.5, 1, 2), "refine4": (0.25, 0.5, 1)}

@@ -12,7 +12,7 @@ increasing angles, so it is simple however fine; the front rises smoothly at str
 increasing times.  Then each step runs in a child process of its own:
 
 * ``ingest``: ``slumplab ingest`` of the folder;
-* ``geometry``: :func:`validation.metrics.polygon_iou`, :func:`validation.metrics.hausdorff`
+* ``geometry``: :func:`validation.agreement.polygon_iou`, :func:`validation.agreement.hausdorff`
   and :func:`validation.agreement.distance_to_outline` (the calibration residuals) of the
   perimeter against a model-like outline (an ellipse of 4,000 vertices), and
   :func:`labdata.geometry.find_self_intersection` of the perimeter alone;
@@ -135,8 +135,7 @@ def geometry_body(n_vertices: int) -> str:
         sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
         from geometry_bench import perimeter
         from slumplab.labdata.geometry import find_self_intersection
-        from slumplab.validation.metrics import hausdorff, polygon_iou  # before agreement
-        from slumplab.validation.agreement import distance_to_outline
+        from slumplab.validation.agreement import distance_to_outline, hausdorff, polygon_iou
         lab = perimeter({n_vertices})
         th = np.linspace(0.0, 2.0 * np.pi, 4000, endpoint=False)
         model = np.column_stack([0.02 + 0.135 * np.cos(th), 0.125 * np.sin(th)])

@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from slumplab.validation.edges import volume_edge_threshold
+from slumplab.validation.studies.edges import volume_edge_threshold
 from slumplab.validation.metrics import field_metrics
 
 METRICS = ("x_d", "x_up", "y_inf", "aspect_ratio", "h_inf")

@@ -1,7 +1,7 @@
 """Agreement between two deposit outlines: intersection over union and Hausdorff distance.
 
 Both take polygons ``(n, 2)`` in metres in the frame of :mod:`validation.metrics` (origin on
-the release axis, ``x`` down-slope, ``y`` across); :mod:`validation.metrics` re-exports them.
+the release axis, ``x`` down-slope, ``y`` across).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from .metrics import _NAN, _as_polygon
+from .shapes import NAN, as_polygon
 
 
 def _polygon(p: np.ndarray):
@@ -54,13 +54,13 @@ def polygon_iou(a, b, max_strip: float | None = None) -> float:
         touch; NaN when the union has no area.
     """
     del max_strip  # kept for the callers; see above
-    ga = _polygon(_as_polygon(a))
-    gb = _polygon(_as_polygon(b))
+    ga = _polygon(as_polygon(a))
+    gb = _polygon(as_polygon(b))
     area_a, area_b = float(shapely.area(ga)), float(shapely.area(gb))
     area_i = float(shapely.area(shapely.intersection(ga, gb)))
     area_u = area_a + area_b - area_i
     if not area_u > 0:
-        return _NAN
+        return NAN
     return min(1.0, max(0.0, area_i / area_u))
 
 
@@ -152,8 +152,8 @@ def hausdorff(a, b, spacing: float | None = None) -> float:
     float
         ``max(sup_{p in da} d(p, db), sup_{q in db} d(q, da))`` [m].
     """
-    pa = _as_polygon(a)
-    pb = _as_polygon(b)
+    pa = as_polygon(a)
+    pb = as_polygon(b)
     if spacing is None:
         per = max(float(np.sum(np.hypot(*np.diff(p, axis=0).T))) for p in (pa, pb))
         spacing = per / 2000.0

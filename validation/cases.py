@@ -19,7 +19,7 @@ import math
 import re
 from dataclasses import dataclass, field
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.model import Coulomb, MuI, Outputs, Scene, paper_scene
 
 from .units import (ReleaseSI, UnitInputError, friction_rows_si, measurements_si,

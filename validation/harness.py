@@ -4,8 +4,8 @@
 extra runs of the grid study and of the input sensitivities), runs the ones not in the run
 cache on a local process pool (or a Dask cluster), and turns the finished runs into
 comparison rows (:mod:`validation.rows`), one per case x model x metric.  The validation
-tier's rows come from :mod:`validation.validation_tier`, the uncertainty budgets from
-:mod:`validation.uncertainty`, the files from :mod:`validation.results`.
+tier's rows come from :mod:`validation.tiers.validation`, the uncertainty budgets from
+:mod:`validation.uncertainty.budget`, the files from :mod:`validation.results`.
 :func:`validate_experiment` is the function-level entry for one experiment.
 """
 
@@ -15,21 +15,21 @@ import math
 import time
 from dataclasses import replace
 
-from . import reproduction as repro
+from slumplab.validation.tiers import reproduction as repro
 from . import tolerances as tolmod
-from . import uncertainty as unc
-from . import verification as verif
-from .claims import claims_beside_ours
+from slumplab.validation.uncertainty import budget as unc
+from slumplab.validation.tiers import verification as verif
+from slumplab.validation.tiers.claims import claims_beside_ours
 from .cache import RunCache, scene_key
 from .cases import Case, Resolution, build_cases, parse_resolution
-from .edges import edge_study
+from slumplab.validation.studies.edges import edge_study
 from .engine import Progress, run_scenes
 from .results import HarnessResult, write_results
 from .rows import (COLUMNS, DEFAULT_GATE, TIERS, VERDICTS, HarnessError, Row, apply_gate,
                    gate_in_force, make_row, parse_gate, summarize)
 from .units import measurement_uncertainties_si, stated_input_uncertainties
-from .validation_tier import (EDGE_GRAINS, EDGE_H0, edge_summary, error_matrix,
-                              validation_rows)
+from slumplab.validation.tiers.validation import (EDGE_GRAINS, EDGE_H0, edge_summary,
+    error_matrix, validation_rows)
 
 
 def _uncertainty_defaults(tol):
@@ -77,7 +77,7 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
         Restrict the validation tier to these experiments.
     uncertainty : {"none", "numerical", "full"}
         Which uncertainty terms of the validation tier to compute (see
-        :mod:`validation.uncertainty`).
+        :mod:`validation.uncertainty.budget`).
     params : list of ParamSet, optional
         Validate with these parameter sets only (a saved set, see
         :func:`validation.cases.build_cases`).

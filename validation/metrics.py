@@ -36,11 +36,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .numerics import interp_level
+from .shapes import NAN, as_pins, as_polygon, close_polygon
 
 __all__ = [
     "DepositMetrics", "field_metrics", "default_edge_threshold", "edge_sensitivity",
-    "model_perimeter", "perimeter_metrics", "lab_metrics", "polygon_area", "polygon_iou",
-    "hausdorff", "profile_rmse", "front_rmse", "DEFAULT_EDGE_DEPTH", "DEFAULT_EDGE_GRAINS",
+    "model_perimeter", "perimeter_metrics", "lab_metrics", "polygon_area",
+    "profile_rmse", "front_rmse", "DEFAULT_EDGE_DEPTH", "DEFAULT_EDGE_GRAINS",
     "reconstructed_depth",
 ]
 
@@ -50,7 +51,6 @@ DEFAULT_EDGE_DEPTH = 1e-3
 #: The default edge is never thinner than this many grain diameters [-].
 DEFAULT_EDGE_GRAINS = 1.0
 
-_NAN = float("nan")
 
 
 @dataclass(frozen=True)
@@ -77,26 +77,26 @@ class DepositMetrics:
         Depth of the contour taken as the edge [m] (NaN for a lab perimeter).
     """
 
-    x_d: float = _NAN
-    x_up: float = _NAN
-    x_inf: float = _NAN
-    y_inf: float = _NAN
-    aspect_ratio: float = _NAN
-    h_inf: float = _NAN
-    h_inf_x: float = _NAN
-    h_inf_y: float = _NAN
-    edge_threshold: float = _NAN
+    x_d: float = NAN
+    x_up: float = NAN
+    x_inf: float = NAN
+    y_inf: float = NAN
+    aspect_ratio: float = NAN
+    h_inf: float = NAN
+    h_inf_x: float = NAN
+    h_inf_y: float = NAN
+    edge_threshold: float = NAN
 
     def as_dict(self) -> dict:
         """The metrics as a plain ``{name: float}`` dictionary (metres)."""
         return {k: float(v) for k, v in asdict(self).items()}
 
 
-def _extent_metrics(x_d, x_min, y_min, y_max, h_inf=_NAN, hx=_NAN, hy=_NAN, thr=_NAN):
+def _extent_metrics(x_d, x_min, y_min, y_max, h_inf=NAN, hx=NAN, hy=NAN, thr=NAN):
     x_up = -x_min
     x_inf = x_d + x_up
     y_inf = y_max - y_min
-    aspect = y_inf / x_inf if x_inf > 0 else _NAN
+    aspect = y_inf / x_inf if x_inf > 0 else NAN
     return DepositMetrics(float(x_d), float(x_up), float(x_inf), float(y_inf), float(aspect),
                           float(h_inf), float(hx), float(hy), float(thr))
 
@@ -316,10 +316,6 @@ def edge_sensitivity(h, x, y, thresholds) -> list[DepositMetrics]:
     return _field_metrics_at(h, x, y, list(thresholds))
 
 
-def _close(poly: np.ndarray) -> np.ndarray:
-    if poly.shape[0] and not np.array_equal(poly[0], poly[-1]):
-        poly = np.vstack([poly, poly[:1]])
-    return poly
 
 
 def polygon_area(polygon) -> float:
@@ -330,7 +326,7 @@ def polygon_area(polygon) -> float:
     polygon : array_like
         Vertices (n, 2) [m], closed or not.
     """
-    p = _as_polygon(polygon)
+    p = as_polygon(polygon)
     x, y = p[:, 0], p[:, 1]
     return 0.5 * float(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
 
@@ -369,7 +365,7 @@ def model_perimeter(h, x, y, h_edge: float) -> np.ndarray:
         line = np.asarray(line, dtype=float)
         if line.shape[0] < 3:
             continue
-        line = _close(line)
+        line = close_polygon(line)
         area = abs(polygon_area(line))
         if area > best_area:
             best, best_area = line, area
@@ -379,13 +375,6 @@ def model_perimeter(h, x, y, h_edge: float) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- lab records
-def _as_polygon(polygon) -> np.ndarray:
-    p = np.asarray(polygon, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 3:
-        raise ValueError(f"a polygon is an (n >= 3, 2) array of x, y [m], got shape {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError("polygon contains non-finite coordinates")
-    return _close(p)
 
 
 def perimeter_metrics(polygon) -> DepositMetrics:
@@ -402,17 +391,10 @@ def perimeter_metrics(polygon) -> DepositMetrics:
         ``x_d``, ``x_up``, ``x_inf``, ``y_inf``, ``aspect_ratio``; depth fields and the edge
         threshold NaN.
     """
-    p = _as_polygon(polygon)
+    p = as_polygon(polygon)
     return _extent_metrics(p[:, 0].max(), p[:, 0].min(), p[:, 1].min(), p[:, 1].max())
 
 
-def _as_pins(pins) -> np.ndarray:
-    a = np.asarray(pins, dtype=float)
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise ValueError(f"pins are an (n, 3) array of x, y [m], depth [m], got shape {a.shape}")
-    if not np.all(np.isfinite(a[:, :2])):
-        raise ValueError("pin positions must be finite")
-    return a[np.isfinite(a[:, 2])]
 
 
 def lab_metrics(perimeter=None, pins=None) -> DepositMetrics:
@@ -433,11 +415,11 @@ def lab_metrics(perimeter=None, pins=None) -> DepositMetrics:
     """
     m = perimeter_metrics(perimeter) if perimeter is not None else DepositMetrics()
     if pins is not None:
-        p = _as_pins(pins)
+        p = as_pins(pins)
         if p.shape[0]:
             k = int(np.argmax(p[:, 2]))
             m = DepositMetrics(m.x_d, m.x_up, m.x_inf, m.y_inf, m.aspect_ratio,
-                               float(p[k, 2]), float(p[k, 0]), float(p[k, 1]), _NAN)
+                               float(p[k, 2]), float(p[k, 0]), float(p[k, 1]), NAN)
     return m
 
 
@@ -469,9 +451,9 @@ def profile_rmse(h, x, y, pins) -> float:
     y = np.asarray(y, dtype=float)
     if h.shape != (x.size, y.size):
         raise ValueError(f"h must have shape {(x.size, y.size)}, got {h.shape}")
-    p = _as_pins(pins)
+    p = as_pins(pins)
     if p.shape[0] == 0:
-        return _NAN
+        return NAN
     px, py = p[:, 0].copy(), p[:, 1].copy()
     for c, arr in ((px, x), (py, y)):
         half = 0.5 * _spacing(arr, y if arr is x else x)
@@ -517,12 +499,10 @@ def front_rmse(model_front, lab_front) -> float:
     mf = mf[np.all(np.isfinite(mf), axis=1)]
     lf = lf[np.all(np.isfinite(lf), axis=1)]
     if mf.shape[0] == 0 or lf.shape[0] == 0:
-        return _NAN
+        return NAN
     order = np.argsort(mf[:, 0], kind="stable")
     mf = mf[order]
     xm = np.interp(lf[:, 0], mf[:, 0], mf[:, 1])
     return float(np.sqrt(np.mean((xm - lf[:, 1]) ** 2)))
 
 
-# the polygon agreement measures live in their own module; re-exported here
-from .agreement import hausdorff, polygon_iou  # noqa: E402

@@ -11,10 +11,9 @@ import math
 
 import numpy as np
 
-from .metrics import _as_pins
+from .shapes import NAN, as_pins
 from .numerics import downward_crossing
 
-_NAN = float("nan")
 
 __all__ = ["centreline_profile", "pin_centreline", "front_steepness"]
 
@@ -44,7 +43,7 @@ def centreline_profile(h, x, y) -> tuple[np.ndarray, np.ndarray]:
 
 def pin_centreline(pins, half_width: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """The pins on the release axis (``|y| <= half_width``), sorted by ``x``: (x [m], depth [m])."""
-    p = _as_pins(pins)
+    p = as_pins(pins)
     p = p[np.abs(p[:, 1]) <= half_width]
     p = p[np.argsort(p[:, 0], kind="stable")]
     return p[:, 0], p[:, 2]
@@ -72,11 +71,11 @@ def front_steepness(x, h) -> float:
     """
     h = np.asarray(h, float)
     if h.size < 2 or not np.nanmax(h) > 0:
-        return _NAN
+        return NAN
     hm = float(np.nanmax(h))
     x50 = downward_crossing(x, h, 0.5 * hm)
     x10 = downward_crossing(x, h, 0.1 * hm)
     if not (math.isfinite(x50) and math.isfinite(x10) and x10 > x50):
-        return _NAN
+        return NAN
     return 0.4 * hm / (x10 - x50)
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pint
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.labdata.safetoml import TOMLError, load_toml
 from slumplab.labdata.units import parse_quantity
 from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, Scene, cylinder_height,

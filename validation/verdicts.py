@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .gci import cost_factor, gci_at
+from slumplab.validation.uncertainty.gci import cost_factor, gci_at
 
 PASS, FAIL, INCONCLUSIVE = "pass", "fail", "inconclusive"
 TERMS = ("numerical", "input", "measurement")
@@ -96,10 +96,10 @@ class Budget:
         Absolute GCI of the chosen grid (NaN when not computed).
     inputs : dict
         Per input: ``{"coefficient", "u", "contribution", "source"}`` (see
-        :mod:`validation.sensitivity`).
+        :mod:`validation.uncertainty.sensitivity`).
     notes : list of str
         What was not stated and so ignored.
-    grid : validation.gci.GridStudy or None
+    grid : validation.uncertainty.gci.GridStudy or None
         The three-grid study behind ``u_num``.
     not_estimable : str or None
         Why the grid study gives no numerical uncertainty (a diverging or too slowly

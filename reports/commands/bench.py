@@ -8,7 +8,7 @@ import platform
 import statistics
 import time
 
-from slumplab import paper
+from slumplab.model import paper
 
 from .options import INTEGER, REAL, NumberList
 
@@ -135,9 +135,9 @@ def run(args) -> int:
 
 
 def run_peer(args) -> int:
-    """``slumplab bench --peer pyclaw``: the peer comparison of :mod:`reports.peer`."""
+    """``slumplab bench --peer pyclaw``: the peer comparison of :mod:`validation.studies.peer`."""
     from ..cli import UsageError
-    from ..peer import PEER_T_FINAL, PeerUnavailable, compare
+    from slumplab.validation.studies.peer import PEER_T_FINAL, PeerUnavailable, compare
 
     threads = max(args.threads or [2])
     t_final = PEER_T_FINAL if args.peer_time is None else args.peer_time

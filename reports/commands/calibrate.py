@@ -1,8 +1,8 @@
 """``slumplab calibrate``: fit each friction law to the measurements of some experiments.
 
 Coarse stage over the paper's Table II sets, then a continuous least-squares refinement,
-then profile-likelihood 95 % intervals (see :mod:`validation.calibration` and
-:mod:`validation.calibration_ci`).  With ``--out DIR`` it writes ``calibration.json``,
+then profile-likelihood 95 % intervals (see :mod:`validation.calibration.fit` and
+:mod:`validation.calibration.intervals`).  With ``--out DIR`` it writes ``calibration.json``,
 ``report.md`` and the figures into a hidden temporary folder renamed to ``DIR`` when all are
 written (:mod:`slumplab.reports.outdir`); an existing ``DIR`` is replaced only when it is an
 earlier ``calibrate`` output (its marker file says so).  ``--json`` prints the result.
@@ -102,7 +102,7 @@ def register(subparsers) -> None:
 
 
 def _parse_bounds(items, laws, free=()) -> dict:
-    from slumplab.validation.calibration import LAWS
+    from slumplab.validation.calibration.fit import LAWS
 
     fitted = {law: LAWS[law] + (tuple(free) if law == "mu_i" else ()) for law in laws}
     out: dict = {}
@@ -127,7 +127,7 @@ def _parse_bounds(items, laws, free=()) -> dict:
 
 
 def _bayes_options(args) -> dict:
-    from slumplab.validation.calibration_bayes import BURN_IN
+    from slumplab.validation.calibration.bayes import BURN_IN
 
     opts = {}
     if args.method != "bayes":
@@ -166,9 +166,9 @@ def _progress(quiet):
 
 def run(args) -> int:
     from slumplab.labdata.paramsets import check_name
-    from slumplab.validation.calibration import CalibrationError, group_ids
-    from slumplab.validation.calibration_ci import calibrate
-    from slumplab.validation.calibration_save import save_fit
+    from slumplab.validation.calibration.fit import CalibrationError, group_ids
+    from slumplab.validation.calibration.driver import calibrate
+    from slumplab.validation.calibration.save import save_fit
     from slumplab.validation.cases import parse_resolution
     from slumplab.validation.units import UnitInputError
 
@@ -234,7 +234,7 @@ def run(args) -> int:
 
 
 def _clean(obj):
-    from slumplab.validation.calibration_save import json_ready
+    from slumplab.validation.calibration.save import json_ready
     return json_ready(obj)
 
 

@@ -99,7 +99,7 @@ def _progress(args):
 
 
 def _jsonable(obj):
-    from slumplab.validation.calibration_save import json_ready
+    from slumplab.validation.calibration.save import json_ready
     return json_ready(obj)
 
 

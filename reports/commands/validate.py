@@ -236,7 +236,7 @@ def _fit_uncertainties(saved):
     """A saved set's standard errors as the friction inputs' uncertainties (``full`` mode)."""
     if saved is None:
         return None
-    from slumplab.validation.calibration_loo import fit_uncertainties
+    from slumplab.validation.calibration.loo import fit_uncertainties
 
     out = {}
     for r in (saved.provenance.get("laws") or {}).values():

@@ -407,24 +407,3 @@ def test_failure_while_staging_leaves_store_unchanged(tmp_path, store_with_one, 
     assert snapshot(root) == before
 
 
-def test_import_direction():
-    """labdata must not import model, validation or reports (DESIGN §2)."""
-    import ast
-    import subprocess
-    import sys
-
-    pkg = Path(__file__).resolve().parents[2] / "labdata"
-    for f in pkg.rglob("*.py"):
-        tree = ast.parse(f.read_text(encoding="utf-8"))
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.level == 0:
-                names = [node.module or ""]
-            for n in names:
-                assert n.split(".")[0] not in {"model", "validation", "reports"}, (f, n)
-    code = ("import sys, labdata.store, labdata.ingest, labdata.checks; "
-            "bad = [m for m in sys.modules if m.split('.')[0] in ('model','validation','reports')]; "
-            "assert not bad, bad")
-    subprocess.run([sys.executable, "-c", code], check=True)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from slumplab.model import Box, Cone, Coulomb, Cylinder, Frictionless, Scene, simulate
-from slumplab.validation.analytic import ritter
+from slumplab.validation.tiers.analytic import ritter
 
 G = 9.81
 

@@ -13,10 +13,8 @@ import pytest
 
 from slumplab.model import Box, Cone, Coulomb, Frictionless, Outputs, Scene, cylinder_height, paper_scene, simulate
 from slumplab.model.initial import initial_state
-from slumplab.validation.analytic import (
-    block_stop_time, block_velocity, mangeney, mangeney_acceleration, mangeney_depth_contour,
-    mangeney_front, mangeney_tail, ritter,
-)
+from slumplab.validation.tiers.analytic import (block_stop_time, block_velocity, mangeney,
+    mangeney_acceleration, mangeney_depth_contour, mangeney_front, mangeney_tail, ritter)
 
 G = 9.81
 MASS_TOL = 1e-12  # mass conserved to round-off (relative 1e-12)

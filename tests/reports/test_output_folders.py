@@ -82,8 +82,8 @@ def fake_calibrate(monkeypatch):
     """calibrate without runs: the fit, the figures and --save replaced by records."""
     import slumplab.reports.commands.calibrate as C
     import slumplab.reports.figures_calibration as FC
-    import slumplab.validation.calibration_ci as CI
-    import slumplab.validation.calibration_save as CS
+    import slumplab.validation.calibration.intervals as CI
+    import slumplab.validation.calibration.save as CS
 
     state = {"runs": 0, "saved": 0, "figures": ["objective.png"]}
 

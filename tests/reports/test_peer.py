@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from slumplab.reports import peer
+from slumplab.validation.studies import peer
 from slumplab.reports.cli import main
 
 # A tiny version of the peer workload: 80 x 60 cells of 5 mm, the paper's cylinder

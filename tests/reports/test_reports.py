@@ -10,8 +10,8 @@ import pytest
 from matplotlib.figure import Figure
 
 from slumplab.reports import figures as F
-from slumplab.reports.document import (Figure as ReportFigure, Paragraph, Section, Table,
-                                       build_document, render_console)
+from slumplab.reports.blocks import Figure as ReportFigure, Paragraph, Section, Table
+from slumplab.reports.document import build_document, render_console
 from slumplab.reports.html import render_html
 from slumplab.reports.junit import junit_tree, write_junit
 from slumplab.reports.markdown import render_markdown

@@ -1,6 +1,6 @@
 """`slumplab validate --accuracy F --budget T`: refine until the numerical band is narrow.
 
-A Coulomb twin (tests/twins.py) made at 2.5 mm is validated at ``quick`` (judged at 5 mm)
+A Coulomb twin (slumplab.twins) made at 2.5 mm is validated at ``quick`` (judged at 5 mm)
 with one parameter set.  The accuracy mode must halve the case's cell size while
 ``k u_num > F x tolerance`` for one of its comparisons with a measurement and the budget
 allows, judge the refined answer, and say what it reached; a budget too small for the next
@@ -10,13 +10,11 @@ round stops it with that reason.
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from twins import Twin, ingest_twin  # noqa: E402
+from slumplab.twins import Twin, ingest_twin
 
 from slumplab.labdata.store import open_store
 from slumplab.reports.cli import main

@@ -1,14 +1,12 @@
-"""Checks of the exact solutions themselves (validation.analytic), before any solver meets them."""
+"""Checks of the exact solutions themselves (validation.tiers.analytic), before any solver meets them."""
 
 import math
 
 import numpy as np
 import pytest
 
-from slumplab.validation.analytic import (
-    block_stop_time, block_velocity, mangeney, mangeney_depth_contour, mangeney_front,
-    mangeney_tail, ritter, ritter_front, ritter_tail,
-)
+from slumplab.validation.tiers.analytic import (block_stop_time, block_velocity, mangeney,
+    mangeney_depth_contour, mangeney_front, mangeney_tail, ritter, ritter_front, ritter_tail)
 
 G = 9.81
 

@@ -1,4 +1,4 @@
-"""Friction calibration on twin experiments (tests/twins.py), ingested through `slumplab ingest`.
+"""Friction calibration on twin experiments (slumplab.twins), ingested through `slumplab ingest`.
 
 The twins here are made at 2.5 mm (order 2), four times finer than the calibration's
 grid (10 mm, the ``quick`` preset, refitted at 5 mm), never on the fit's own grid, where
@@ -11,21 +11,19 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from twins import Twin, ingest_twin, write_folder  # noqa: E402
+from slumplab.twins import Twin, ingest_twin, write_folder
 
 from slumplab.labdata.store import open_store
 from slumplab.reports.cli import main
 from slumplab.validation.cache import RunCache
-from slumplab.validation.calibration import (CalibrationError, Objective, coarse_stage,
-                                             load_targets, physical_bounds)
-from slumplab.validation.calibration_ci import calibrate
+from slumplab.validation.calibration.fit import (CalibrationError, Objective, coarse_stage,
+    load_targets, physical_bounds)
+from slumplab.validation.calibration.driver import calibrate
 from slumplab.validation.cases import parse_resolution, table_ii_sets
 
 DX = 2.5e-3   # finer than the fit (10 mm, refitted at 5 mm), never its own grid
@@ -200,7 +198,7 @@ class _Stub:
 def test_objective_noise_stays_where_delta_s_is_at_most_delta_2():
     # a Coulomb-like deposit fitted by mu(I) ends at delta_s = delta_2; probing the noise
     # there must not ask the solver for delta_s > delta_2 (it refuses such a scene)
-    from slumplab.validation.calibration_ci import objective_noise
+    from slumplab.validation.calibration.intervals import objective_noise
 
     seen = []
 
@@ -217,8 +215,8 @@ def test_objective_noise_stays_where_delta_s_is_at_most_delta_2():
 
 
 def _law_result(stub, theta):
-    from slumplab.validation.calibration import LawFit
-    from slumplab.validation.calibration_ci import intervals, law_json
+    from slumplab.validation.calibration.fit import LawFit
+    from slumplab.validation.calibration.intervals import intervals, law_json
 
     bounds = physical_bounds("mu_i", 10.0)
     fit = LawFit("mu_i", stub.names, theta, bounds, {"best": "x", "best_per_experiment": {},

@@ -1,5 +1,5 @@
 """`slumplab calibrate --method bayes`: emcee's posterior beside the profile-likelihood
-interval, on an objective of known shape (no solver) and on a Coulomb twin (tests/twins.py,
+interval, on an objective of known shape (no solver) and on a Coulomb twin (slumplab.twins,
 delta = 29 deg, made and fitted at 10 mm, ingested through `slumplab ingest`)."""
 
 from __future__ import annotations
@@ -13,11 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from twins import Twin, ingest_twin  # noqa: E402
+from slumplab.twins import Twin, ingest_twin
 
 from slumplab.reports.cli import main
-from slumplab.validation.calibration import physical_bounds
+from slumplab.validation.calibration.fit import physical_bounds
 
 TWIN = Twin(exp_id="synthetic-twin-bayes-c29", friction="coulomb", delta=29.0, dx=2.5e-3,
             pin_every=8, seed=1)
@@ -36,7 +35,7 @@ class _Gaussian:
 
 def test_posterior_of_a_known_gaussian():
     pytest.importorskip("emcee")
-    from slumplab.validation.calibration_bayes import sample_posterior
+    from slumplab.validation.calibration.bayes import sample_posterior
 
     res = sample_posterior(_Gaussian(), [25.0, 31.0], [0.1, 0.3], physical_bounds("mu_i", 10.0),
                            steps=1500, burn_in=300, seed=3)

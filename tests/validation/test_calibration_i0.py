@@ -1,7 +1,7 @@
 """`slumplab calibrate --free i0`: mu(I)'s I0 fitted beside the angles, and said to be not
 identifiable where the data cannot bound it.
 
-The twin (tests/twins.py, mu(I) (delta_s, delta_2, I0) = (25 deg, 31 deg, 0.3), made and
+The twin (slumplab.twins, mu(I) (delta_s, delta_2, I0) = (25 deg, 31 deg, 0.3), made and
 fitted at 10 mm and order 1 on one grid (``--order 1 --single-grid``: the conditions of the
 README's figures; at order 2 the same outline closes I0's interval at a factor of about 9,
 just inside the factor 10 called identifiable), ingested through `slumplab ingest`) has
@@ -16,21 +16,19 @@ from __future__ import annotations
 
 import io
 import json
-import sys
 from contextlib import redirect_stdout
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from twins import Twin, ingest_twin  # noqa: E402
+from slumplab.twins import Twin, ingest_twin
 
 from slumplab.labdata.paramsets import load_saved_set
 from slumplab.labdata.store import open_store
 from slumplab.reports.cli import main
-from slumplab.validation.calibration import LawFit, physical_bounds
-from slumplab.validation.calibration_ci import intervals, law_json
+from slumplab.validation.calibration.fit import LawFit, physical_bounds
+from slumplab.validation.calibration.intervals import intervals, law_json
 
 TWIN = Twin(exp_id="synthetic-twin-m-perimeter-i0", friction="mu_i", delta_s=25.0,
             delta_2=31.0, dx=10e-3, order=1, pin_every=2, seed=2, tables=("perimeter",))

@@ -1,4 +1,4 @@
-"""`slumplab calibrate --leave-one-out` on Coulomb twins (tests/twins.py, made and fitted at
+"""`slumplab calibrate --leave-one-out` on Coulomb twins (slumplab.twins, made and fitted at
 10 mm, ingested through `slumplab ingest`): a fit on one slope predicts the other.
 
 Two twins with the same delta = 29 deg at 5 and 15 deg: each left-out twin is predicted
@@ -11,19 +11,17 @@ from __future__ import annotations
 
 import io
 import json
-import sys
 from contextlib import redirect_stdout
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from twins import Twin, ingest_twin  # noqa: E402
+from slumplab.twins import Twin, ingest_twin
 
 from slumplab.labdata.store import open_store
 from slumplab.reports.cli import main
-from slumplab.validation.calibration_ci import calibrate
+from slumplab.validation.calibration.driver import calibrate
 from slumplab.validation.cases import parse_resolution
 
 QUICK = parse_resolution("quick")
@@ -119,7 +117,7 @@ def test_full_mode_takes_the_friction_uncertainty_from_the_fit(store_dir, cache)
     delta in place of the default: a wider fit gives a wider prediction band."""
     import math
 
-    from slumplab.validation.calibration_loo import fit_uncertainties, fitted_param_set
+    from slumplab.validation.calibration.loo import fit_uncertainties, fitted_param_set
     from slumplab.validation.harness import validate_experiment
 
     fit = {"parameters": {"delta": 29.0}, "standard_error": {"delta": 0.05}}

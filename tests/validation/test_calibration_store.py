@@ -1,5 +1,5 @@
 """`slumplab calibrate --save NAME` then `slumplab validate --params NAME`, on a Coulomb twin
-(tests/twins.py, delta = 29 deg, made and fitted at 10 mm) ingested through `slumplab ingest`.
+(slumplab.twins, delta = 29 deg, made and fitted at 10 mm) ingested through `slumplab ingest`.
 
 One kernel variant (Coulomb, order 1) at the ``quick`` grid; every run after the first
 calibration comes from the run cache.
@@ -9,14 +9,12 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from twins import Twin, ingest_twin  # noqa: E402
+from slumplab.twins import Twin, ingest_twin
 
 from slumplab import __version__
 from slumplab.labdata.paramsets import load_saved_set

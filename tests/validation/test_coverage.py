@@ -33,7 +33,7 @@ from slumplab.validation.cases import Resolution, build_cases
 from slumplab.validation.engine import run_scenes
 from slumplab.validation.harness import run_harness
 from slumplab.validation.metrics import default_edge_threshold, field_metrics
-from slumplab.validation.uncertainty import PREDICTED
+from slumplab.validation.uncertainty.budget import PREDICTED
 
 QUICK_EXPERIMENTS = ("maeno2013-d100-M0.5-th00", "maeno2013-d100-M0.5-th10",
                      "maeno2013-d100-M0.5-th15")

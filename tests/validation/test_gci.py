@@ -14,8 +14,8 @@ import math
 
 import pytest
 
-from slumplab.validation.gci import (FS_CONVERGED, FS_UNRELIABLE, cost_factor, gci_at,
-                                     grid_study, observed_order, resolution_for, three_grids)
+from slumplab.validation.uncertainty.gci import (FS_CONVERGED, FS_UNRELIABLE, cost_factor, gci_at,
+    grid_study, observed_order, resolution_for, three_grids)
 
 
 def _celik_h():

@@ -6,10 +6,10 @@ import time
 import numpy as np
 import pytest
 
+from slumplab.validation.agreement import hausdorff, polygon_iou
 from slumplab.validation.metrics import (
     DepositMetrics, default_edge_threshold, edge_sensitivity, field_metrics, front_rmse,
-    hausdorff, lab_metrics, model_perimeter, perimeter_metrics, polygon_area, polygon_iou,
-    profile_rmse,
+    lab_metrics, model_perimeter, perimeter_metrics, polygon_area, profile_rmse,
 )
 
 ROUND = 1e-12  # [m] round-off allowance for metre-scale coordinates computed in a few flops

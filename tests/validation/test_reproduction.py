@@ -6,12 +6,12 @@ import math
 
 import pytest
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.labdata.store import open_store
 from slumplab.validation import tolerances as tolmod
 from slumplab.validation.cases import parse_resolution
 from slumplab.validation.harness import run_harness
-from slumplab.validation.reproduction import reproduction_jobs
+from slumplab.validation.tiers.reproduction import reproduction_jobs
 
 FIGURES = ("fig9", "fig10", "fig13", "fig14", "fig15", "fig17")
 

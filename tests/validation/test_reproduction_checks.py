@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from slumplab.labdata.store import open_store
-from slumplab.validation import reproduction_checks as RC
+from slumplab.validation.tiers import reproduction_checks as RC
 from slumplab.validation import tolerances as tolmod
-from slumplab.validation.claims import METRIC_MAP, MODEL_SIDE, claims_beside_ours
+from slumplab.validation.tiers.claims import METRIC_MAP, MODEL_SIDE, claims_beside_ours
 from slumplab.validation.harness import make_row
 from slumplab.validation.numerics import downward_crossing, fit_power, interp_level
 from slumplab.validation.profiles import centreline_profile, front_steepness, pin_centreline
-from slumplab.validation.reproduction import normalised_front
+from slumplab.validation.tiers.reproduction import normalised_front
 
 TOL = tolmod.load()
 

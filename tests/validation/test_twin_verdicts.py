@@ -1,4 +1,4 @@
-"""Uncertainty-aware verdicts on twin experiments (tests/twins.py).
+"""Uncertainty-aware verdicts on twin experiments (slumplab.twins).
 
 A twin is the solver's own deposit at a much finer grid (1.25 mm, order 2) with known
 Coulomb friction and seeded Gaussian noise, ingested through ``slumplab ingest``; it is
@@ -23,17 +23,15 @@ release (now one-sided from the bound, ``test_full_budget_at_zero_slope``).
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from twins import Twin, clean_measurements, fine_run, ingest_twin  # noqa: E402
+from slumplab.twins import Twin, clean_measurements, fine_run, ingest_twin
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.labdata.store import open_store
 from slumplab.validation import harness
 from slumplab.validation.cases import ParamSet, build_cases

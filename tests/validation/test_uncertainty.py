@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from slumplab.labdata.store import open_store
-from slumplab.validation import sensitivity as sens
+from slumplab.validation.uncertainty import sensitivity as sens
 from slumplab.validation import tolerances as tolmod
-from slumplab.validation import uncertainty as unc
+from slumplab.validation.uncertainty import budget as unc
 from slumplab.validation.cases import build_cases, parse_resolution
 from slumplab.validation.harness import validate_experiment
 from slumplab.validation.units import stated_input_uncertainties
@@ -153,7 +153,7 @@ def test_full_mode_on_one_bundled_release(tmp_path):
 
 
 def test_volume_edge_threshold_by_hand():
-    from slumplab.validation.edges import volume_edge_threshold
+    from slumplab.validation.studies.edges import volume_edge_threshold
     h = np.array([[3.0, 0.0], [1.0, 2.0]])
     # volume 6: 99 % needs every wet cell (h >= 1); 80 % (4.8) is held by h >= 2 (3 + 2 = 5)
     assert volume_edge_threshold(h) == 1.0

@@ -16,12 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.model import Box, Coulomb, Frictionless, MuI, Scene, cylinder_height, paper_scene, \
     simulate
 from slumplab.model import scene as model_scene
 
-from ..analytic import mangeney, mangeney_depth_contour, mangeney_front
+from slumplab.validation.tiers.analytic import mangeney, mangeney_depth_contour, mangeney_front
 from ..metrics import default_edge_threshold, field_metrics
 from ..numerics import downward_crossing
 

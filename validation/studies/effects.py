@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.model import Coulomb, MuI, Outputs, Scene, compile_kernels, cylinder_height, \
     paper_scene, simulate
 

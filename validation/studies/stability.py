@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.model import Coulomb, Cylinder, MuI, Scene, compile_kernels, simulate
 
 #: Closed-budget tolerance on the relative volume error (round-off: 1e-12).

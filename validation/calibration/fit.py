@@ -19,9 +19,9 @@ Method (the paper's search, then a continuous fit):
 2. *refinement* -- :func:`scipy.optimize.least_squares` (trust-region reflective, box
    bounds) with a central finite-difference Jacobian whose step (:data:`FD_STEP_DEG`) is
    far above the objective's noise (the solver's arrest criterion and the edge contour
-   make chi^2 piecewise smooth; :func:`validation.calibration_ci.objective_noise` measures
+   make chi^2 piecewise smooth; :func:`validation.calibration.intervals.objective_noise` measures
    it);
-3. *uncertainty* (:mod:`validation.calibration_ci`) -- covariance from the Jacobian and the
+3. *uncertainty* (:mod:`validation.calibration.intervals`) -- covariance from the Jacobian and the
    residual variance, profile-likelihood 95 % intervals, the correlation and an
    identifiability flag.
 
@@ -35,16 +35,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slumplab import paper
+from slumplab.model import paper
 
-from .cache import RunCache
-from .cases import Case, ParamSet, Resolution
-from .harness import run_scenes
-from .agreement import distance_to_outline
-from .metrics import (default_edge_threshold, field_metrics, front_rmse, lab_metrics,
-                      model_perimeter, profile_rmse)
-from .calibration_data import (DEFAULT_SIGMA, CalibrationError, Target, group_ids,
-                               load_targets)
+from slumplab.validation.cache import RunCache
+from slumplab.validation.cases import Case, ParamSet, Resolution
+from slumplab.validation.harness import run_scenes
+from slumplab.validation.agreement import distance_to_outline
+from slumplab.validation.metrics import (default_edge_threshold, field_metrics, front_rmse,
+    lab_metrics, model_perimeter, profile_rmse)
+from slumplab.validation.calibration.data import (DEFAULT_SIGMA, CalibrationError, Target,
+    group_ids, load_targets)
 
 #: Parameters of each law, in the order of the parameter vector [degree].
 LAWS = {"coulomb": ("delta",), "mu_i": ("delta_s", "delta_2")}
@@ -60,7 +60,7 @@ I0_BOUNDS = (0.01, 3.0)
 FD_STEP_I0 = 0.02
 
 #: Finite-difference step of the Jacobian [degree]: 4 to 9 times the step at which the
-#: objective's noise and curvature balance (:func:`validation.calibration_ci.objective_noise`).
+#: objective's noise and curvature balance (:func:`validation.calibration.intervals.objective_noise`).
 FD_STEP_DEG = 0.1
 
 #: Lower bound of a static friction angle above the slope [degree]: no arrest below it.
@@ -210,7 +210,7 @@ class Objective:
         misses = self.cache.misses
         recs = single_threaded(run_scenes, jobs, self.cache, n_jobs=1)
         self.computed += self.cache.misses - misses
-        from .cache import scene_key
+        from slumplab.validation.cache import scene_key
         self.scenes |= {scene_key(s) for s in jobs.values()}
         items = []
         for t in self.targets:
@@ -289,11 +289,11 @@ def physical_bounds(law: str, slope_deg: float, user: dict | None = None, free=(
 
 # --------------------------------------------------------------------------- fitting
 def fd_jacobian(fun, x, step, lo, hi) -> np.ndarray:
-    """Central-difference Jacobian of a vector function, by :mod:`validation.sensitivity`.
+    """Central-difference Jacobian of a vector function, by :mod:`validation.uncertainty.sensitivity`.
 
     The perturbation pairs and their differences are the sensitivity engine's
-    (:func:`~validation.sensitivity.perturbed_scenes` / :func:`~validation.sensitivity.coefficients`,
-    one run pair per parameter) over a :class:`~validation.sensitivity.BaseCase` whose
+    (:func:`~validation.uncertainty.sensitivity.perturbed_scenes` / :func:`~validation.uncertainty.sensitivity.coefficients`,
+    one run pair per parameter) over a :class:`~validation.uncertainty.sensitivity.BaseCase` whose
     inputs are the parameters.  Next to a bound the step shrinks to fit; a parameter that
     sits on its bound takes a one-sided difference into the box.
 
@@ -308,7 +308,8 @@ def fd_jacobian(fun, x, step, lo, hi) -> np.ndarray:
     lo, hi : array_like
         Bounds of x.
     """
-    from .sensitivity import BaseCase, coefficients, perturbed_scenes
+    from slumplab.validation.uncertainty.sensitivity import (BaseCase, coefficients,
+        perturbed_scenes)
 
     x = np.asarray(x, dtype=float)
     steps = np.broadcast_to(np.asarray(step, dtype=float), x.shape)

@@ -8,7 +8,7 @@ al. 2013, PASP 125, 306), walkers started in a small ball around the least-squar
 Every point is snapped to a lattice (:data:`QUANTUM`: 0.01 deg, I0 0.001), far below the
 intervals' widths, so that walkers revisiting a point reuse its run (the objective's memo
 and the run cache) instead of paying a solver run for a difference the solver's own noise
-(about 0.01 deg, see :func:`validation.calibration_ci.objective_noise`) would hide.
+(about 0.01 deg, see :func:`validation.calibration.intervals.objective_noise`) would hide.
 
 Reported per parameter: the posterior median and its equal-tailed 95 % interval, and
 beside them the profile interval and the differences of the two ends; for the chain:
@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from .calibration import CalibrationError
+from slumplab.validation.calibration.fit import CalibrationError
 
 #: Lattice the sampled points are snapped to [degree; I0: -].
 QUANTUM = {"angle": 0.01, "i0": 0.001}

@@ -2,7 +2,7 @@
 
 The rules (covariance from the Jacobian and the residual variance, the profile's chi^2
 level with its noise allowance, the walk-out-and-bisect search, open sides) are described
-in :mod:`validation.calibration_ci`, which re-exports everything here.
+in :mod:`validation.calibration.intervals`, which re-exports everything here.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .calibration import FD_STEP_DEG, Objective, fd_jacobian, fd_steps
+from slumplab.validation.calibration.fit import FD_STEP_DEG, Objective, fd_jacobian, fd_steps
 
 #: chi^2 quantile of 95 % with one degree of freedom.
 CHI2_95 = 3.841458820694124
@@ -96,7 +96,7 @@ def covariance(obj: Objective, theta, bounds) -> dict:
             "singular_values": sv, "chi2": chi2, "n": n, "p": p}
 
 
-def _scale(name: str) -> float:
+def parameter_scale(name: str) -> float:
     """A parameter's unit relative to a degree (I0's 0.1 moves chi^2 like a degree)."""
     return 0.1 if name == "i0" else 1.0
 
@@ -123,7 +123,7 @@ def _profile(obj: Objective, k: int, value: float, bounds, start, jo):
             hi[a] = min(hi[a], value)          # delta_s <= delta_2
     if np.any(lo > hi):
         return math.inf, None
-    tol = np.array([0.01 * _scale(names[j]) for j in others])
+    tol = np.array([0.01 * parameter_scale(names[j]) for j in others])
 
     def project(x):
         x = np.minimum(np.maximum(x, lo), hi)
@@ -164,7 +164,7 @@ def profile_interval(obj: Objective, theta, k: int, bounds, chi2_min: float, s2:
     from scipy.optimize import brentq
 
     theta = np.asarray(theta, float)
-    scale = _scale(obj.names[k])
+    scale = parameter_scale(obj.names[k])
     level = CHI2_95 * s2 + NOISE_ALLOWANCE * noise
     se = math.sqrt(cov[k, k]) if math.isfinite(cov[k, k]) else math.inf
     others = [j for j in range(len(theta)) if j != k]

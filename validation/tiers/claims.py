@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from .units import claims_si
+from slumplab.validation.units import claims_si
 
 #: Claim metric -> the validation metrics that compare it.
 METRIC_MAP = {

@@ -1,7 +1,7 @@
 """Leave-one-out prediction: fit on all experiments of a group but one, validate that one.
 
 For each experiment E of a group of at least two, every law is fitted to the others
-(:func:`validation.calibration_ci.fit_law`: coarse stage, refinement, intervals) and E is
+(:func:`validation.calibration.intervals.fit_law`: coarse stage, refinement, intervals) and E is
 then run with the fitted angles through the validation tier
 (:func:`validation.harness.validate_experiment`), so its verdicts carry the same
 uncertainty budget as any validation (``none``, ``numerical``: the grid study; ``full``:
@@ -18,8 +18,11 @@ from __future__ import annotations
 import math
 import time
 
-from .cases import ParamSet
-from .calibration import CalibrationError
+from slumplab.model import paper
+from slumplab.validation.calibration.fit import CalibrationError
+from slumplab.validation.calibration.intervals import fit_law, grid_check, law_json, with_grid_term
+from slumplab.validation.cases import ParamSet
+from slumplab.validation.harness import validate_experiment
 
 
 def fitted_param_set(law: str, law_result: dict, set_id: str) -> ParamSet:
@@ -27,7 +30,6 @@ def fitted_param_set(law: str, law_result: dict, set_id: str) -> ParamSet:
     p = {k: math.radians(v) for k, v in law_result["parameters"].items() if k != "i0"}
     if law == "coulomb":
         return ParamSet(set_id, law, delta=p["delta"], origin="calibrated")
-    from slumplab import paper
     i0 = law_result["parameters"].get("i0", law_result.get("fixed", {}).get("i0", paper.I0))
     return ParamSet(set_id, law, delta_s=p["delta_s"], delta_2=p["delta_2"], i0=float(i0),
                     origin="calibrated")
@@ -61,7 +63,7 @@ def leave_one_out(store, targets, laws, *, resolution, cache, cache_dir, sets,
     Parameters
     ----------
     store : labdata.store.Store
-    targets : list of validation.calibration.Target
+    targets : list of validation.calibration.fit.Target
         At least two.
     laws : iterable of str
     resolution : Resolution
@@ -81,7 +83,7 @@ def leave_one_out(store, targets, laws, *, resolution, cache, cache_dir, sets,
         Parameters freed beyond the angles (``("i0",)``: mu(I)'s I0).
     two_grids : bool
         Refit each law at dx/2 and predict with that fit, its interval widened by the
-        shift (:func:`validation.calibration_ci.with_grid_term`), as ``calibrate`` does.
+        shift (:func:`validation.calibration.intervals.with_grid_term`), as ``calibrate`` does.
 
     Returns
     -------
@@ -91,9 +93,6 @@ def leave_one_out(store, targets, laws, *, resolution, cache, cache_dir, sets,
         validation rows of the left-out experiment, as dicts), ``verdicts`` (counts) and
         ``wall_time_s``.
     """
-    from .calibration_ci import fit_law, grid_check, law_json, with_grid_term
-    from .harness import validate_experiment
-
     if len(targets) < 2:
         raise CalibrationError("--leave-one-out needs at least two experiments with "
                                f"measurements (have {len(targets)})")

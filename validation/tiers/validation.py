@@ -1,9 +1,9 @@
 """The validation tier: rows of one case against its measurements, and the tables beside them.
 
 :func:`validation_rows` compares one case's run with the lab record, metric by metric, and
-carries the case's uncertainty budget into each row (see :mod:`validation.uncertainty`);
+carries the case's uncertainty budget into each row (see :mod:`validation.uncertainty.budget`);
 :func:`edge_summary` and :func:`error_matrix` build the report tables from the rows and the
-per-case data (the paper's claims beside ours are in :mod:`validation.claims`).
+per-case data (the paper's claims beside ours are in :mod:`validation.tiers.claims`).
 """
 
 from __future__ import annotations
@@ -12,12 +12,13 @@ import math
 
 import numpy as np
 
-from .cache import RunRecord, scene_key
-from .metrics import (default_edge_threshold, edge_sensitivity, field_metrics, hausdorff,
-                      lab_metrics, model_perimeter, polygon_iou, profile_rmse, front_rmse)
-from .profiles import centreline_profile, front_steepness, pin_centreline
-from .rows import Row, make_row
-from .verdicts import Budget
+from slumplab.validation.cache import RunRecord, scene_key
+from slumplab.validation.agreement import hausdorff, polygon_iou
+from slumplab.validation.metrics import (default_edge_threshold, edge_sensitivity, field_metrics,
+                                         front_rmse, lab_metrics, model_perimeter, profile_rmse)
+from slumplab.validation.profiles import centreline_profile, front_steepness, pin_centreline
+from slumplab.validation.rows import Row, make_row
+from slumplab.validation.verdicts import Budget
 
 #: Edge thresholds of the sensitivity table, in grain diameters and as fractions of h0.
 EDGE_GRAINS = (0.5, 1.0, 2.0, 5.0)
@@ -54,14 +55,14 @@ def validation_rows(case, rec, tol=None, *, budgets: dict | None = None, u_meas:
     case : validation.cases.Case
     rec : validation.cache.RunRecord or slumplab.model.SimulationResult
         The run whose answer is judged: the case's own, or the grid study's finest
-        (:func:`validation.uncertainty.judged_record`); a result of ``simulate(...)`` is
+        (:func:`validation.uncertainty.budget.judged_record`); a result of ``simulate(...)`` is
         taken as it is.
     tol : validation.tolerances.Tolerances, optional
         Default: the bundled tolerances.
     budgets : dict of str to Budget, optional
-        The prediction's u_num / u_input per metric (:func:`validation.uncertainty.case_budgets`).
+        The prediction's u_num / u_input per metric (:func:`validation.uncertainty.budget.case_budgets`).
     u_meas : dict of str to float or None, optional
-        Stated measurement uncertainty per metric (:func:`validation.uncertainty.measurement_u`).
+        Stated measurement uncertainty per metric (:func:`validation.uncertainty.budget.measurement_u`).
     mode : {"none", "numerical", "full"}
     coverage, cost_exponent : float
         k of the verdict; q of the cost law ``time ~ dx^-q``.
@@ -73,7 +74,7 @@ def validation_rows(case, rec, tol=None, *, budgets: dict | None = None, u_meas:
     if not isinstance(rec, RunRecord):
         rec = RunRecord.from_result(scene_key(rec.scene), rec)
     if tol is None:
-        from . import tolerances as tolmod
+        from slumplab.validation import tolerances as tolmod
         tol = tolmod.load()
     rel, ps = case.release, case.params
     meas = case.measured

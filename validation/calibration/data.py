@@ -3,7 +3,7 @@
 :func:`load_targets` reads the chosen experiments from the store (SI arrays, one standard
 uncertainty per row: the table's own where it states one, else :data:`DEFAULT_SIGMA`);
 :func:`group_ids` picks a group of experiments by a catalogue column.  Re-exported by
-:mod:`validation.calibration`.
+:mod:`validation.calibration.fit`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .units import column_matches, measurements_si, release_si, row_uncertainties_si
+from slumplab.validation.units import (column_matches, measurements_si, release_si,
+    row_uncertainties_si)
 
 #: Default standard uncertainties where a table states none [m].  Perimeter vertices:
 #: 2 mm, a few grain layers at the edge plus the digitisation of a photograph of the

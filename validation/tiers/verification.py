@@ -18,8 +18,8 @@ import numpy as np
 from slumplab.model import Box, Cone, Coulomb, Frictionless, Scene
 from slumplab.model.initial import initial_state
 
-from . import analytic
-from .numerics import downward_crossing
+from slumplab.validation.tiers import analytic
+from slumplab.validation.numerics import downward_crossing
 
 _H0 = 0.01            # dam-break reservoir depth [m]
 _RITTER_N = (100, 200, 400)

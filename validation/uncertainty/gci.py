@@ -9,7 +9,7 @@ Grids
     Three grids with a constant refinement ratio r = 2.  The validation tier's study
     *refines* from the chosen resolution dx: **2 dx, dx, dx/2** (coarse, medium, fine), and
     the verdict judges the finest answer (dx/2), whose band this GCI is
-    (:mod:`validation.uncertainty`).  Coarsening twice from dx (dx, 2 dx, 4 dx) put the
+    (:mod:`validation.uncertainty.budget`).  Coarsening twice from dx (dx, 2 dx, 4 dx) put the
     coarsest grid at 2.5 cells per release radius at 5 mm, outside the asymptotic range,
     and its bands missed fine references in most comparisons (docs/architecture.md).
 Observed order

@@ -1,6 +1,6 @@
 """The checks of the reproduction tier, one function per figure of the paper.
 
-Each check takes the measured runs (:func:`validation.reproduction.reproduction_points`),
+Each check takes the measured runs (:func:`validation.tiers.reproduction.reproduction_points`),
 a ``row(metric, case_id, predicted, reference, reason, friction=..., params=...)`` callback
 that adds a comparison row (the tolerance comes from ``tolerances.toml``), and a ``fits``
 dictionary where it leaves what the report draws (fitted curves, per-run numbers).  A check
@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .numerics import fit_power
+from slumplab.validation.numerics import fit_power
 
 _NAN = math.nan
 

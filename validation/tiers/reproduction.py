@@ -26,7 +26,7 @@ judges (the "slightly increased runout" of a larger Gamma, Fig. 9, is in the fil
 Like every tier it is two steps, so the harness runs the scenes of all tiers in one pool:
 :func:`reproduction_jobs` lists ``(job_id, scene, info)``, :func:`reproduction_points`
 measures each finished run, :func:`reproduction_rows` turns the points into comparison rows
-(the checks are in :mod:`validation.reproduction_checks`).
+(the checks are in :mod:`validation.tiers.reproduction_checks`).
 """
 
 from __future__ import annotations
@@ -35,15 +35,15 @@ import math
 
 import numpy as np
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.model import Coulomb, MuI, Outputs, Scene, cylinder_height, paper_scene
 
-from . import reproduction_checks as checks
-from .metrics import field_metrics
+from slumplab.validation.tiers import reproduction_checks as checks
+from slumplab.validation.metrics import field_metrics
 
 #: The reproduction tier's edge, in grain diameters: where the paper's depth profiles end.
 EDGE_GRAINS = 1.0
-from .profiles import centreline_profile, front_steepness
+from slumplab.validation.profiles import centreline_profile, front_steepness
 
 _D = math.radians
 

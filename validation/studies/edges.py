@@ -12,9 +12,9 @@ reconstructed depth (:func:`validation.metrics.field_metrics`):
 * ``volume_99``: the smallest contour enclosing 99 % of the material
   (:func:`volume_edge_threshold`).
 
-:func:`edge_study` runs the three-grid study of :mod:`validation.gci` on ``x_d`` for every
+:func:`edge_study` runs the three-grid study of :mod:`validation.uncertainty.gci` on ``x_d`` for every
 definition; every validation case of ``slumplab validate --uncertainty numerical|full``
-carries it (``edge_study`` in results.json), and ``python -m slumplab.validation.edges
+carries it (``edge_study`` in results.json), and ``python -m slumplab.validation.studies.edges
 [--order N] DX ...`` prints x_d of the paper's release under each definition at each cell
 size.  What converges, measured on fine ladders: see :data:`FINDING`.
 """
@@ -25,8 +25,8 @@ import math
 
 import numpy as np
 
-from . import gci as gcimod
-from .metrics import default_edge_threshold, edge_sensitivity
+from slumplab.validation.uncertainty import gci as gcimod
+from slumplab.validation.metrics import default_edge_threshold, edge_sensitivity
 
 #: Volume fraction enclosed by the volume-defined edge.
 VOLUME_FRACTION = 0.99
@@ -103,7 +103,7 @@ def edge_study(recs, dx: float, grain_diameter: float, h0: float = math.nan, *,
     grain_diameter, h0 : float
         [m]
     formal_order, coverage : float
-        As for :func:`validation.gci.grid_study`.
+        As for :func:`validation.uncertainty.gci.grid_study`.
 
     Returns
     -------
@@ -144,12 +144,12 @@ def main(argv=None) -> int:
     definition at each cell size given (default 5mm 2.5mm), at ``--order`` (default 2)."""
     import argparse
 
-    from slumplab import paper
+    from slumplab.model import paper
     from slumplab.model import Coulomb, cylinder_height, paper_scene, simulate
 
-    from .cases import Resolution, parse_resolution
+    from slumplab.validation.cases import Resolution, parse_resolution
 
-    ap = argparse.ArgumentParser(prog="python -m slumplab.validation.edges",
+    ap = argparse.ArgumentParser(prog="python -m slumplab.validation.studies.edges",
                                  description=main.__doc__)
     ap.add_argument("dx", nargs="*", default=["5mm", "2.5mm"])
     ap.add_argument("--order", type=int, choices=(1, 2), default=2)

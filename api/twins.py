@@ -38,10 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from slumplab import paper
+from slumplab.model import paper
 from slumplab.model import Coulomb, MuI, Outputs, cylinder_height, paper_scene
 from slumplab.validation.cache import RunCache
-from slumplab.validation.calibration import single_threaded
+from slumplab.validation.calibration.fit import single_threaded
 from slumplab.validation.harness import run_scenes
 from slumplab.validation.metrics import default_edge_threshold, model_perimeter
 
@@ -50,7 +50,7 @@ from slumplab.validation.metrics import default_edge_threshold, model_perimeter
 FINE_DX = 1.25e-3
 
 SYNTHETIC_NOTE = ("SYNTHETIC TWIN, not a lab measurement: solver output with known friction "
-                  "parameters and known Gaussian noise (tests/twins.py)")
+                  "parameters and known Gaussian noise (slumplab.twins)")
 
 
 class TwinError(ValueError):

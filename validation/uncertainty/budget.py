@@ -3,10 +3,10 @@
 Modes (``slumplab validate --uncertainty``):
 
 * ``none``: no extra runs; a row's band holds only what the measurement states;
-* ``numerical``: the three-grid study of :mod:`validation.gci`, refining from the chosen
+* ``numerical``: the three-grid study of :mod:`validation.uncertainty.gci`, refining from the chosen
   resolution: 2 extra runs per case, at dx/2 and 2 dx; the verdict judges the dx/2 answer,
   whose band the study gives (a dx/2 run costs about 8 dx runs at order 2);
-* ``full``: also the central differences of :mod:`validation.sensitivity` (one run pair per
+* ``full``: also the central differences of :mod:`validation.uncertainty.sensitivity` (one run pair per
   uncertain input: 6 pairs for Coulomb, 9 for mu(I)).
 
 u_meas comes from the measurement tables' ``<column>_uncertainty`` columns (see
@@ -31,12 +31,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from . import gci as gcimod
-from . import sensitivity as sens
-from .cases import Resolution
-from .metrics import (default_edge_threshold, field_metrics, front_rmse, hausdorff,
-                      model_perimeter, polygon_iou, profile_rmse)
-from .verdicts import Budget, combine
+from slumplab.validation.uncertainty import gci as gcimod
+from slumplab.validation.uncertainty import sensitivity as sens
+from slumplab.validation.cases import Resolution
+from slumplab.validation.agreement import hausdorff, polygon_iou
+from slumplab.validation.metrics import (default_edge_threshold, field_metrics, front_rmse,
+                                         model_perimeter, profile_rmse)
+from slumplab.validation.verdicts import Budget, combine
 
 MODES = ("none", "numerical", "full")
 #: The default mode (see ``slumplab validate --help``).
@@ -46,7 +47,7 @@ PREDICTED = ("x_d", "x_up", "y_inf", "aspect_ratio", "h_inf")
 AGREEMENT = ("perimeter_iou", "hausdorff", "pin_rmse", "front_rmse")
 #: The refinement ratio of the grid study.
 RATIO = 2.0
-#: Formal order of the deposit measures in the grid study (:data:`validation.gci.MEASURE_ORDER`).
+#: Formal order of the deposit measures in the grid study (:data:`validation.uncertainty.gci.MEASURE_ORDER`).
 MEASURE_ORDER = gcimod.MEASURE_ORDER
 
 

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from slumplab import paper
+from slumplab.model import paper
 
 #: Gravitational acceleration used by default [m s^-2].
 G_STANDARD = paper.G

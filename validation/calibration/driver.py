@@ -1,0 +1,144 @@
+"""The calibration driver: fit each friction law to a group of experiments.
+
+:func:`calibrate` loads the experiments' measurements, fits each law
+(:func:`validation.calibration.intervals.fit_law`), refits at half the cell size for the
+grid term of the intervals, and optionally samples the posterior
+(:mod:`validation.calibration.bayes`), fits each experiment alone and predicts each one left
+out (:mod:`validation.calibration.loo`).  It returns the JSON-ready result that
+``slumplab calibrate`` saves and reports.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from slumplab import __version__
+from slumplab.validation.cache import RunCache
+from slumplab.validation.calibration.bayes import compare, require_emcee, sample_posterior
+from slumplab.validation.calibration.fit import LAWS, CalibrationError, load_targets, physical_bounds
+from slumplab.validation.calibration.intervals import fit_law, grid_check, law_json, with_grid_term
+from slumplab.validation.calibration.loo import leave_one_out as loo
+from slumplab.validation.cases import table_ii_sets
+
+
+def calibrate(store, experiment_ids, laws=("coulomb", "mu_i"), *, resolution, cache_dir=None,
+              user_bounds=None, progress=None, check_grid: bool = True,
+              per_experiment: bool = False, leave_one_out: bool = False,
+              loo_uncertainty: str = "numerical", free=(), method: str = "profile",
+              bayes: dict | None = None) -> dict:
+    """Fit each law to the experiments and return the JSON-ready result.
+
+    Parameters
+    ----------
+    store : labdata.store.Store
+    experiment_ids : list of str
+    laws : iterable of {"coulomb", "mu_i"}
+    resolution : Resolution
+    cache_dir : path, optional
+        Run cache folder (None: no cache).
+    user_bounds : dict, optional
+        ``{law: {name: (lo, hi)}}`` [degree], checked against physics.
+    progress : callable, optional
+        ``progress(law, evaluations)``.
+    check_grid : bool
+        Also refit at half the cell size (:func:`grid_check`, the default): the reported
+        parameters are then the fit at dx/2 and their 95 % intervals include the grid
+        shift (:func:`with_grid_term`).  False fits on one grid, whose intervals cover
+        measurement noise only (the result says so).
+    per_experiment : bool
+        With several experiments, also fit each one alone and list the fits side by side
+        (``per_experiment``: parameters, ci95, identifiable, table2_best, converged), so a
+        trend across the group (e.g. with the slope) shows.
+    leave_one_out : bool
+        Also fit on all experiments but one and validate the one left out
+        (:func:`validation.calibration.loo.leave_one_out`; the result's ``predictions``).
+    loo_uncertainty : {"none", "numerical", "full"}
+        Uncertainty terms of the left-out experiments' verdicts.
+    free : iterable of str
+        Parameters freed beyond the angles: ``("i0",)`` fits mu(I)'s I0 too.
+    method : {"profile", "bayes"}
+        ``bayes`` also samples each law's posterior with emcee from the fit
+        (:mod:`validation.calibration.bayes`; the law's ``bayes`` entry, with its interval
+        beside the profile one); ``bayes`` holds the chain's options (``steps``,
+        ``walkers``, ``burn_in``, ``seed``).
+
+    Raises
+    ------
+    CalibrationError
+        Bad input (before any run).
+    """
+    t0 = time.monotonic()
+    if method not in ("profile", "bayes"):
+        raise CalibrationError(f"unknown method {method!r} (profile or bayes)")
+    if method == "bayes":
+        require_emcee()                                  # before any run
+    targets = load_targets(store, experiment_ids)
+    if leave_one_out and len(targets) < 2:
+        raise CalibrationError("--leave-one-out needs at least two experiments with "
+                               f"measurements (have {len(targets)})")
+    if loo_uncertainty not in ("none", "numerical", "full"):
+        raise CalibrationError(f"unknown uncertainty mode {loo_uncertainty!r}")
+    slope = max(math.degrees(t.release.slope) for t in targets)
+    free = tuple(free)
+    if free and "mu_i" not in laws:
+        raise CalibrationError(f"--free {', '.join(free)} applies to mu(I) only (--friction "
+                               "mui or both)")
+    fr = {law: (free if law == "mu_i" else ()) for law in laws}
+    for law in laws:
+        if law not in LAWS:
+            raise CalibrationError(f"unknown friction law {law!r}")
+        physical_bounds(law, slope, (user_bounds or {}).get(law), fr[law])  # refuse first
+    sets = table_ii_sets(store)
+    cache = RunCache(cache_dir)
+    out = {"experiments": [t.experiment_id for t in targets],
+           "resolution": {"name": resolution.name, "dx_m": resolution.dx,
+                          "order": resolution.order, "two_grids": bool(check_grid)},
+           "solver_version": __version__,
+           "sigma_source": {t.experiment_id: t.sigma_source for t in targets}}
+    for law in laws:
+        cb = (lambda n, law=law: progress(law, n)) if progress else None
+        fit = fit_law(targets, law, resolution, cache, sets, (user_bounds or {}).get(law), cb,
+                      fr[law])
+        out[law] = law_json(fit)
+        if method == "bayes":
+            cv = fit.ci["cov"]
+            post = sample_posterior(fit.objective, fit.theta, cv["se"], fit.bounds, cv["s2"],
+                                    **(bayes or {}))
+            out[law]["bayes"] = {**post, "agreement": compare(post, out[law])}
+        if per_experiment and len(targets) > 1:
+            side = {}
+            for t in targets:
+                one = law_json(fit_law([t], law, resolution, cache, sets,
+                                       (user_bounds or {}).get(law), cb, fr[law]))
+                side[t.experiment_id] = {k: one[k] for k in (
+                    "parameters", "ci95", "identifiable", "table2_best", "converged",
+                    "runs", "wall_time_s")}
+                side[t.experiment_id]["slope_deg"] = math.degrees(t.release.slope)
+            out[law]["per_experiment"] = side
+        if check_grid:
+            g = grid_check(targets, law, resolution, cache, out[law], fit.bounds)
+            out[law]["grid_check"] = g
+            for n, bad in g["exceeds_ci"].items():
+                if bad:
+                    out[law]["messages"].append(
+                        f"halving the cell size moves {n} by {g['shift'][n]:+.2f} deg, more than "
+                        "the profile interval at the fit's grid: the grid dominates the "
+                        "uncertainty of the fit")
+            with_grid_term(out[law], g, resolution.order)
+        else:
+            out[law]["messages"].append(
+                "fitted on one grid (--single-grid): the 95 % interval covers measurement "
+                "noise only, not the grid's bias on the angles")
+    if leave_one_out:
+        out["predictions"] = loo(store, targets, laws, resolution=resolution, cache=cache,
+                                 cache_dir=cache_dir, sets=sets, user_bounds=user_bounds,
+                                 progress=progress, uncertainty=loo_uncertainty, free=free,
+                                 two_grids=check_grid)
+    out["wall_time_s"] = time.monotonic() - t0
+    out["cache"] = {"dir": None if cache_dir is None else str(cache_dir), "hits": cache.hits,
+                    "misses": cache.misses, "writes": cache.writes}
+    return out
+
+
+__all__ = ["calibrate"]

@@ -1,0 +1,9 @@
+"""The uncertainty of a validation comparison.
+
+* :mod:`~slumplab.validation.uncertainty.budget` — numerical, input and measurement terms
+  of each comparison, by mode;
+* :mod:`~slumplab.validation.uncertainty.gci` — observed order, Richardson extrapolation and
+  the grid convergence index;
+* :mod:`~slumplab.validation.uncertainty.sensitivity` — sensitivity coefficients by central
+  differences over scene inputs.
+"""
