@@ -195,8 +195,8 @@ def simulate(scene: Scene, *, max_memory=None) -> Run:
     if not isinstance(scene, Scene):
         raise InputError(f"simulate needs a Scene (from slumplab.scene), got "
                          f"{type(scene).__name__}")
-    _call(_scenes.check_memory, scene, _call(_scenes.memory_limit, max_memory, cli=False),
-          cli=False)
+    scene = _call(_scenes.fit_memory, scene,
+                  _call(_scenes.memory_limit, max_memory, cli=False), cli=False)
     return Run(_simulate(scene))
 
 

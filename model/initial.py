@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .scene import Box, Cone, Cylinder, Scene
+from .scene import Box, Cone, Cylinder, Scene, release_cells
 
 
 def _cos2_primitive(phi: np.ndarray, r: float) -> np.ndarray:
@@ -299,19 +299,9 @@ def _orbit_representatives(h: np.ndarray) -> np.ndarray:
 
 def release_extent(scene: Scene) -> tuple[int, int, int, int]:
     """Cells the releases can touch: (i_lo, i_hi, j_lo, j_hi), inclusive, in the scene's
-    cell indices (may lie outside ``0..nx-1``, ``0..ny-1``)."""
-    lo_x, hi_x, lo_y, hi_y = math.inf, -math.inf, math.inf, -math.inf
-    for rel in scene.releases:
-        if isinstance(rel, Box):
-            ext = (rel.x0, rel.x1, rel.y0, rel.y1)
-        else:
-            ext = (rel.x - rel.radius, rel.x + rel.radius, rel.y - rel.radius,
-                   rel.y + rel.radius)
-        lo_x, hi_x = min(lo_x, ext[0]), max(hi_x, ext[1])
-        lo_y, hi_y = min(lo_y, ext[2]), max(hi_y, ext[3])
-    dx = scene.dx
-    return (math.floor(lo_x / dx) - 1, math.ceil(hi_x / dx), math.floor(lo_y / dx) - 1,
-            math.ceil(hi_y / dx))
+    cell indices (may lie outside ``0..nx-1``, ``0..ny-1``); see
+    :func:`slumplab.model.scene.release_cells`, which the memory estimate also uses."""
+    return release_cells(scene)
 
 
 def release_volume(scene: Scene) -> float:

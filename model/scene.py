@@ -29,6 +29,15 @@ CFL_LIMIT = 0.5
 #: slump, small enough that g h and its square root stay finite in double precision.
 MAX_DEPTH = 1000.0
 
+#: Smallest length a scene accepts for a cell size, a release radius or a grain diameter
+#: [m] (one micrometre, well below any grain a slump is made of): areas, volumes and the
+#: column height of a mass stay normal double-precision numbers above it.
+MIN_LENGTH = 1e-6
+
+#: Largest grain diameter a scene accepts [m] (10 cm, coarse gravel; a granular column
+#: is many grains across).
+MAX_GRAIN = 0.1
+
 #: Default limit on the memory of a run's initial allocation [bytes] (4 GiB), checked by
 #: ``slumplab simulate`` and ``slumplab.simulate`` before anything is allocated (see
 #: :meth:`Scene.memory_bytes`); ``--max-memory`` / ``max_memory=`` raise it.
@@ -210,6 +219,13 @@ PLANES = ("open", "bounded")
 #: Default limit of an open plane's grid [cells]: about 0.4 GB of state at first order
 #: (6 float64 fields, 48 bytes per cell; 72 at order 2), plus a copy while growing.
 MAX_CELLS = 8_000_000
+#: Cells an open plane's grid keeps between the releases and its edges [cells]; the solver
+#: pads the initial grid and grows it by this margin (``model.solver.GROW_MARGIN``, which
+#: must equal it: a test checks).
+OPEN_PLANE_MARGIN = 8
+#: Grids of the largest size held at once while an open plane grows (the old one is copied
+#: into the new one).
+GROWTH_COPIES = 2
 #: Spatial/temporal orders of accuracy the solver offers (see :class:`Scene`).
 ORDERS = (1, 2)
 
@@ -318,7 +334,7 @@ class Scene:
 
     def _check_values(self, problems: list) -> None:
         """Range checks of the scalar fields (their types already checked)."""
-        real("dx", self.dx, problems, lo=0.0, lo_open=True, what="the cell size [m]")
+        real("dx", self.dx, problems, lo=MIN_LENGTH, what="the cell size [m]")
         integer("nx", self.nx, problems, lo=3)
         integer("ny", self.ny, problems, lo=1)
         real("slope", self.slope, problems, lo=0.0, hi=math.pi / 2, hi_open=True,
@@ -336,7 +352,7 @@ class Scene:
             vals = [real(f"gamma[{k}]", g, problems, lo=1.0) for k, g in enumerate(gam)]
             if None not in vals:
                 object.__setattr__(self, "gamma", tuple(vals))
-        real("grain_diameter", self.grain_diameter, problems, lo=0.0, lo_open=True,
+        real("grain_diameter", self.grain_diameter, problems, lo=MIN_LENGTH, hi=MAX_GRAIN,
              what="the grain diameter [m]")
         real("t_max", self.t_max, problems, lo=0.0, lo_open=True, what="the time limit [s]")
         integer("max_steps", self.max_steps, problems, lo=1)
@@ -350,17 +366,45 @@ class Scene:
             problems.append("a film covers the whole grid: it needs plane='bounded'")
         integer("max_cells", self.max_cells, problems, lo=1)
 
-    def memory_bytes(self) -> int:
-        """Memory of the run's initial allocation [bytes] (an estimate, before any is made).
+    def bytes_per_cell(self) -> int:
+        """Memory of one cell of the run's grid [bytes]: the one place the solver's
+        per-cell need is stated.
 
-        Six ``nx x ny`` float64 fields (depth and momenta, now and next), three more for the
-        second-order scheme's intermediate stage, one for rasterising the releases, one per
-        requested snapshot, and the dry-cell mask; the solver may allocate more later (a
-        grown grid, the front series).
+        Six float64 fields (depth and momenta, now and next), three more for the
+        second-order scheme's intermediate stage, one for rasterising the releases, one
+        per requested snapshot, and a byte of dry-cell mask.
         """
-        cells = int(self.nx) * int(self.ny)
         n_fields = 6 + (3 if self.order == 2 else 0) + 1 + len(self.outputs.snapshot_times)
-        return cells * (8 * n_fields + 1)
+        return 8 * n_fields + 1
+
+    def initial_shape(self) -> tuple[int, int]:
+        """The grid the run allocates first [cells]: ``nx x ny``, and on an open plane
+        padded by the same number of cells on every side until the releases lie at least
+        :data:`OPEN_PLANE_MARGIN` cells inside it (as the solver pads it)."""
+        if self.plane != "open":
+            return int(self.nx), int(self.ny)
+        i_lo, i_hi, j_lo, j_hi = release_cells(self)
+        m = OPEN_PLANE_MARGIN
+        pad = max(0, m - i_lo, i_hi + m - (self.nx - 1), m - j_lo, j_hi + m - (self.ny - 1))
+        return int(self.nx) + 2 * pad, int(self.ny) + 2 * pad
+
+    def memory_bytes(self) -> int:
+        """Memory of the run's initial allocation [bytes] (an estimate, before any is made):
+        :meth:`initial_shape` cells of :meth:`bytes_per_cell` each.  An open plane may
+        grow later, up to ``max_cells`` (:meth:`peak_memory_bytes`)."""
+        nx, ny = self.initial_shape()
+        return nx * ny * self.bytes_per_cell()
+
+    def peak_memory_bytes(self) -> int:
+        """The most memory the run's grid can take [bytes]: the initial allocation and,
+        on an open plane, a grid grown to ``max_cells`` while the grid before it is still
+        held (:data:`GROWTH_COPIES` grids of ``max_cells``)."""
+        first = self.memory_bytes()
+        if self.plane != "open":
+            return first
+        nx, ny = self.initial_shape()
+        cells = max(int(self.max_cells), int(self.nx) * int(self.ny), nx * ny)
+        return max(first, GROWTH_COPIES * cells * self.bytes_per_cell())
 
     # ------------------------------------------------------------------ derived values
     @property
@@ -477,6 +521,24 @@ def cylinder_height(mass: float, bulk_density: float, r0: float) -> float:
     return mass / (bulk_density * math.pi * r0 * r0)
 
 
+def release_cells(scene) -> tuple[int, int, int, int]:
+    """Cells the releases can touch: (i_lo, i_hi, j_lo, j_hi), inclusive, in the scene's
+    cell indices (may lie outside ``0..nx-1``, ``0..ny-1``); the same cells as
+    ``model.initial.release_extent``."""
+    lo_x, hi_x, lo_y, hi_y = math.inf, -math.inf, math.inf, -math.inf
+    for rel in scene.releases:
+        if isinstance(rel, Box):
+            ext = (rel.x0, rel.x1, rel.y0, rel.y1)
+        else:
+            ext = (rel.x - rel.radius, rel.x + rel.radius, rel.y - rel.radius,
+                   rel.y + rel.radius)
+        lo_x, hi_x = min(lo_x, ext[0]), max(hi_x, ext[1])
+        lo_y, hi_y = min(lo_y, ext[2]), max(hi_y, ext[3])
+    dx = scene.dx
+    return (math.floor(lo_x / dx) - 1, math.ceil(hi_x / dx), math.floor(lo_y / dx) - 1,
+            math.ceil(hi_y / dx))
+
+
 def check_releases(scene, problems: list, domain: bool) -> None:
     """Each release: plain finite numbers, positive size and height, and on the plane.
 
@@ -509,7 +571,7 @@ def check_releases(scene, problems: list, domain: bool) -> None:
             elif domain and (rel.x1 <= 0 or rel.x0 >= lx or rel.y1 <= 0 or rel.y0 >= ly):
                 problems.append(f"{tag} (Box) lies outside the {lx:g} m x {ly:g} m plane")
             continue
-        real(f"{tag} ({name}).radius", rel.radius, problems, lo=0.0, lo_open=True,
+        real(f"{tag} ({name}).radius", rel.radius, problems, lo=MIN_LENGTH,
              what="the radius [m]")
         if domain and not (0 < rel.x < lx and 0 < rel.y < ly):
             problems.append(f"{tag} ({name}) centre ({show(rel.x)}, {show(rel.y)}) m lies "

@@ -20,7 +20,8 @@ from slumplab.labdata.safetoml import TOMLError, load_toml
 from slumplab.labdata.units import parse_quantity
 from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, Scene, cylinder_height,
                             paper_scene)
-from slumplab.model.scene import MAX_DEPTH, MEMORY_LIMIT_BYTES, ORDERS
+from slumplab.model.scene import (GROWTH_COPIES, MAX_DEPTH, MAX_GRAIN, MEMORY_LIMIT_BYTES,
+                                  MIN_LENGTH, ORDERS)
 
 from .units import si as _si
 
@@ -134,11 +135,16 @@ def si(name: str, value, *, cli: bool = True) -> float:
     return v
 
 
-def _positive(name: str, value, *, cli: bool, upper: float | None = None) -> float:
+def _positive(name: str, value, *, cli: bool, upper: float | None = None,
+              lower: float | None = None) -> float:
+    """A positive SI value, at most ``upper`` and at least ``lower`` when given."""
     v = si(name, value, cli=cli)
     if not v > 0 or (upper is not None and v > upper):
         rng = f"positive and at most {upper:g} {_QUANTITIES[name][1]}" if upper else "positive"
         raise SceneInputError(f"{flag(name, cli)} must be {rng}, got {value!r}")
+    if lower is not None and v < lower:
+        raise SceneInputError(f"{flag(name, cli)} must be at least {lower:g} "
+                              f"{_QUANTITIES[name][1]}, got {value!r}")
     return v
 
 
@@ -181,17 +187,38 @@ def _gib(n: float) -> str:
 def check_memory(scene: Scene, limit: int | None = None, *, cli: bool = True) -> int:
     """Refuse a scene whose initial allocation needs more than ``limit`` bytes.
 
-    Returns the estimate [bytes] (:meth:`model.Scene.memory_bytes`); nothing is allocated.
+    The estimate is :meth:`model.Scene.memory_bytes`: the grid the solver allocates first,
+    an open plane's padding included; nothing is allocated.  Returns the estimate [bytes].
     """
     limit = MEMORY_LIMIT_BYTES if limit is None else limit
     need = scene.memory_bytes()
     if need > limit:
         how = ("--max-memory" if cli else "max_memory=") + f" '{_gib(1.25 * need)}'"
+        nx, ny = scene.initial_shape()
+        padded = "" if (nx, ny) == (scene.nx, scene.ny) else \
+            f" (padded to {nx} x {ny} so that the release lies inside the open plane)"
         raise SceneInputError(
-            f"the scene's {scene.nx} x {scene.ny} cells need about {_gib(need)} for the "
-            f"initial arrays, above the limit of {_gib(limit)}; use a coarser grid (--dx, "
-            f"--nx, --ny) or raise the limit with {how}")
+            f"the scene's {scene.nx} x {scene.ny} cells{padded} need about {_gib(need)} for "
+            f"the initial arrays, above the limit of {_gib(limit)}; use a coarser grid "
+            f"(--dx, --nx, --ny) or raise the limit with {how}")
     return need
+
+
+def fit_memory(scene: Scene, limit: int | None = None, *, cli: bool = True) -> Scene:
+    """The scene, checked by :func:`check_memory`, with an open plane's growth bounded by
+    ``limit`` too.
+
+    An open plane grows up to ``max_cells``; where that growth would need more than
+    ``limit`` (:meth:`model.Scene.peak_memory_bytes`), ``max_cells`` is lowered to what fits,
+    so the run ends with status "domain_limit" instead of allocating past the limit.
+    """
+    limit = MEMORY_LIMIT_BYTES if limit is None else limit
+    check_memory(scene, limit, cli=cli)
+    if scene.peak_memory_bytes() <= limit:
+        return scene
+    nx, ny = scene.initial_shape()
+    cells = limit // (GROWTH_COPIES * scene.bytes_per_cell())
+    return scene.with_(max_cells=max(int(cells), nx * ny))
 
 
 @dataclass(frozen=True)
@@ -264,18 +291,19 @@ class SceneRequest:
         """The solver's Scene for these options (SI floats)."""
         o = {**PAPER_DEFAULTS, **self._given()}
         cli = self.cli
-        r0 = _positive("r0", o["r0"], cli=cli)
+        r0 = _positive("r0", o["r0"], cli=cli, lower=MIN_LENGTH)
         if "h0" in self._given():
             h0 = _positive("h0", o["h0"], cli=cli, upper=MAX_DEPTH)
         else:
             h0 = cylinder_height(_positive("mass", o["mass"], cli=cli),
                                  _positive("bulk_density", o["bulk_density"], cli=cli), r0)
-            if not h0 <= MAX_DEPTH:
+            if not MIN_LENGTH <= h0 <= MAX_DEPTH:
                 raise SceneInputError(f"{flag('mass', cli)} {o['mass']!r} makes a column "
-                                      f"{h0:.3g} m tall, above {MAX_DEPTH:g} m")
+                                      f"{h0:.3g} m tall, outside [{MIN_LENGTH:g}, "
+                                      f"{MAX_DEPTH:g}] m")
         friction = self.friction()
         slope = _angle("slope", o["slope"], cli=cli)
-        dx = _positive("dx", o["dx"], cli=cli)
+        dx = _positive("dx", o["dx"], cli=cli, lower=MIN_LENGTH)
         nx, ny = _number("nx", o["nx"], cli=cli), _number("ny", o["ny"], cli=cli)
         if nx < 3 or ny < 1:
             raise SceneInputError(f"{flag('nx', cli)} must be at least 3 and {flag('ny', cli)} "
@@ -296,7 +324,8 @@ class SceneRequest:
         try:
             return paper_scene(
                 h0, slope, friction, r0=r0,
-                grain_diameter=_positive("grain", o["grain"], cli=cli), dx=dx, nx=nx, ny=ny,
+                grain_diameter=_positive("grain", o["grain"], cli=cli, lower=MIN_LENGTH,
+                                         upper=MAX_GRAIN), dx=dx, nx=nx, ny=ny,
                 release_x=release_x, t_max=_positive("t_max", o["t_max"], cli=cli), cfl=cfl,
                 **scene_fields,
             )

@@ -209,17 +209,28 @@ def run(args) -> int:
                            leave_one_out=args.leave_one_out,
                            loo_uncertainty=args.uncertainty or "numerical", free=free,
                            method=args.method, bayes=bayes)
-        if args.save:
-            typed = getattr(args, "argv", ["calibrate"])
-            saved = save_fit(store, result, args.save, force=args.force,
-                             command="slumplab " + " ".join(typed))
-            result["saved"] = {"name": saved.name, "folder": str(saved.folder),
-                               "history": None if saved.history is None else str(saved.history)}
     except (CalibrationError, StoreError, TableError) as exc:
         raise UsageError(str(exc)) from None
-    if out is not None:
+
+    def save() -> None:
+        if not args.save:
+            return
+        typed = getattr(args, "argv", ["calibrate"])
         try:
-            write_outputs(result, out)
+            saved = save_fit(store, result, args.save, force=args.force,
+                             command="slumplab " + " ".join(typed))
+        except (CalibrationError, StoreError, TableError) as exc:
+            raise UsageError(str(exc)) from None
+        result["saved"] = {"name": saved.name, "folder": str(saved.folder),
+                           "history": None if saved.history is None else str(saved.history)}
+
+    if out is None:
+        save()
+    else:
+        # the outputs are written first, the set saved last before they are renamed into
+        # place: an output that cannot be written leaves no saved set behind
+        try:
+            write_outputs(result, out, before_rename=save)
         except (OutputFolderError, OSError) as exc:
             kept = (f" (the fit was saved as {result['saved']['name']})"
                     if result.get("saved") else "")
@@ -309,10 +320,21 @@ def summary_text(result: dict) -> str:
     return "\n".join(lines)
 
 
-def write_outputs(result: dict, out: Path) -> None:
+def write_outputs(result: dict, out: Path, before_rename=None) -> None:
     """calibration.json, report.md and the PNG figures, staged then renamed into ``out``
     (:func:`slumplab.reports.outdir.staged_folder`: an existing ``out`` is replaced only
     when it is an earlier calibrate output).
+
+    Parameters
+    ----------
+    result : dict
+        The calibration result.
+    out : pathlib.Path
+        The output folder.
+    before_rename : callable, optional
+        Called once the figures are written and before the JSON and report (which name
+        what it did, e.g. the saved set) and the rename; what it raises discards the
+        staged folder.
 
     Raises
     ------
@@ -324,9 +346,11 @@ def write_outputs(result: dict, out: Path) -> None:
     from .. import figures_calibration as FC
 
     with staged_folder(out, "calibrate") as stage:
+        figs = FC.write_figures(result, stage)
+        if before_rename is not None:
+            before_rename()
         (stage / "calibration.json").write_text(json.dumps(_clean(result), indent=1),
                                                 encoding="utf-8")
-        figs = FC.write_figures(result, stage)
         md = ["# Friction calibration", "", summary_text(result).replace("\n", "\n\n"), ""]
         for name in figs:
             md += [f"![{name}]({name})", ""]

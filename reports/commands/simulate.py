@@ -91,8 +91,8 @@ def _summary(result, h_edge: float) -> dict:
 def run(args) -> int:
     from slumplab.model import simulate
     from slumplab.validation.metrics import default_edge_threshold
-    from slumplab.validation.scenes import (SceneInputError, SceneRequest, check_memory,
-                                            edge_threshold, memory_limit, read_scene_toml)
+    from slumplab.validation.scenes import (SceneInputError, SceneRequest, edge_threshold,
+                                            fit_memory, memory_limit, read_scene_toml)
 
     try:
         options = read_scene_toml(args.scene) if args.scene else {}
@@ -101,7 +101,7 @@ def run(args) -> int:
         scene = request.scene()
         h_edge = (edge_threshold(args.edge) if args.edge
                   else default_edge_threshold(scene.grain_diameter))
-        check_memory(scene, memory_limit(args.max_memory))
+        scene = fit_memory(scene, memory_limit(args.max_memory))
     except SceneInputError as exc:
         raise UsageError(str(exc)) from None
     out = None

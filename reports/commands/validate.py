@@ -20,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+from slumplab.labdata.schema import echo
 from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
@@ -245,18 +246,68 @@ def _fit_uncertainties(saved):
     return out or None
 
 
+#: Largest saved study JSON ``--study`` reads [bytes], and its deepest nesting (a saved
+#: study is a few kilobytes, nested four deep).
+STUDY_MAX_BYTES = 16 * 1024**2
+STUDY_MAX_DEPTH = 32
+
+
+def _depth_within(obj, limit: int) -> bool:
+    """Whether ``obj`` (parsed JSON) nests no deeper than ``limit``, walked without
+    recursion."""
+    stack = [(obj, 1)]
+    while stack:
+        o, d = stack.pop()
+        if isinstance(o, (dict, list)):
+            if d > limit:
+                return False
+            stack.extend((v, d + 1) for v in (o.values() if isinstance(o, dict) else o))
+    return True
+
+
+def _cost_parts(study: dict) -> None:
+    """Build what the report draws from a cost study: its section and its figures."""
+    from ..document import cost_study_section
+    from ..figures_validate import cost_study_figures
+
+    cost_study_figures(study)
+    cost_study_section(study)
+
+
 def _studies(paths):
-    """Load saved study JSON files: (cost dict or None, stability dict or None)."""
+    """Load saved study JSON files: (cost dict or None, stability dict or None).
+
+    Each file is read whole, at most :data:`STUDY_MAX_BYTES`, nested at most
+    :data:`STUDY_MAX_DEPTH` deep, and its report section is built once here, so that a
+    file of the wrong shape is a usage error before any run, not a crash after them.
+    """
+    from ..document import stability_study_section
+
     cost = stability = None
     for path in paths:
+        shown = echo(path)
         try:
-            data = json.loads(Path(path).read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise UsageError(f"--study {path}: {exc}") from None
+            with open(path, "rb") as f:
+                raw = f.read(STUDY_MAX_BYTES + 1)
+            if len(raw) > STUDY_MAX_BYTES:
+                raise UsageError(f"--study {shown}: larger than {STUDY_MAX_BYTES} bytes")
+            data = json.loads(raw.decode("utf-8"))
+        except RecursionError:
+            raise UsageError(f"--study {shown}: nested more than {STUDY_MAX_DEPTH} "
+                             "deep") from None
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise UsageError(f"--study {shown}: {echo(str(exc))}") from None
+        if not _depth_within(data, STUDY_MAX_DEPTH):
+            raise UsageError(f"--study {shown}: nested more than {STUDY_MAX_DEPTH} deep")
         if isinstance(data, dict) and "all_clean" in data:
-            stability = data
+            stability, build, what = data, stability_study_section, "stability"
         elif isinstance(data, dict) and "cheapest" in data and "rows" in data:
-            cost = data
+            cost, build, what = data, _cost_parts, "cost"
         else:
-            raise UsageError(f"--study {path}: neither a cost nor a stability study JSON")
+            raise UsageError(f"--study {shown}: neither a cost nor a stability study JSON")
+        try:
+            build(data)
+        except Exception as exc:  # noqa: BLE001 - any failure is the file's wrong shape
+            raise UsageError(f"--study {shown}: not the shape of a saved {what} study "
+                             f"({type(exc).__name__}: {echo(str(exc))})") from None
     return cost, stability

@@ -28,7 +28,8 @@ BAD_FIELDS = [
     ("dx", np.array([0.0025]), "dx must be a plain number"),
     ("dx", math.nan, "dx must be finite"),
     ("dx", math.inf, "dx must be finite"),
-    ("dx", -1e-3, "dx must be > 0"),
+    ("dx", -1e-3, "dx must be >= 1e-06"),
+    ("dx", 1e-300, "dx must be >= 1e-06"),
     ("slope", True, "slope must be a plain number"),
     ("slope", math.radians(90), "slope must lie in [0, 1.5708)"),
     ("nx", 3.9, "nx must be an integer"),
@@ -39,7 +40,8 @@ BAD_FIELDS = [
     ("cfl", {"a": 1}, "cfl must be a plain number"),
     ("t_max", -1.0, "t_max must be > 0"),
     ("max_steps", 10.5, "max_steps must be an integer"),
-    ("grain_diameter", 0.0, "grain_diameter must be > 0"),
+    ("grain_diameter", 0.0, "grain_diameter must lie in [1e-06, 0.1]"),
+    ("grain_diameter", 1e303, "grain_diameter must lie in [1e-06, 0.1]"),
     ("gamma", (1.0, 1.0), "gamma must be three shape factors"),
     ("gamma", (1.0, 0.5, 1.0), "gamma[1] must be >= 1"),
     ("film_depth", 2 * MAX_DEPTH, "film_depth must lie in [0, 1000]"),
@@ -60,7 +62,7 @@ def test_scene_refuses_a_bad_field_naming_it(field, value, fragment):
 
 
 BAD_RELEASES = [
-    (Cylinder(0.5, 0.6, -0.05, 0.04), "releases[0] (Cylinder).radius must be > 0"),
+    (Cylinder(0.5, 0.6, -0.05, 0.04), "releases[0] (Cylinder).radius must be >= 1e-06"),
     (Cylinder(0.5, 0.6, 0.05, 0.0), "releases[0] (Cylinder).height must lie in (0, 1000]"),
     (Cylinder(0.5, 0.6, 0.05, 1e308), "releases[0] (Cylinder).height must lie in (0, 1000]"),
     (Cylinder(0.5, 0.6, 0.05, math.nan), "releases[0] (Cylinder).height must be finite"),
@@ -137,3 +139,31 @@ def test_memory_estimate_is_per_cell_and_the_limit_is_documented():
     assert small.with_(order=2).memory_bytes() == 800 * 480 * (8 * 10 + 1)
     huge = _scene(nx=100_000, ny=100_000)  # building it allocates nothing
     assert huge.memory_bytes() > MEMORY_LIMIT_BYTES
+
+
+def test_memory_estimate_counts_the_open_plane_padding_the_solver_allocates():
+    import slumplab.model.solver as solver
+    from slumplab.model.initial import initial_state_within
+    from slumplab.model.scene import OPEN_PLANE_MARGIN
+
+    assert solver.GROW_MARGIN == OPEN_PLANE_MARGIN
+    # 3 x 3 cells of 0.1 mm around a 5 cm column: the solver pads the grid on every side
+    sc = Scene(dx=1e-4, nx=3, ny=3, friction=C30, releases=(Cylinder(1.5e-4, 1.5e-4, 0.05, 0.04),))
+    h, _, _, _ = initial_state_within(sc, solver._initial_pad(sc))
+    assert sc.initial_shape() == h.shape == (1019, 1019)
+    assert sc.memory_bytes() == 1019 * 1019 * 57
+    bounded = sc.with_(plane="bounded")
+    assert bounded.initial_shape() == (3, 3) and bounded.memory_bytes() == 9 * 57
+
+
+def test_max_memory_bounds_an_open_planes_growth_too():
+    from slumplab.validation.scenes import SceneInputError, fit_memory
+
+    sc = _scene()                                  # 800 x 480, default max_cells
+    assert sc.peak_memory_bytes() == 2 * sc.max_cells * 57
+    limit = 64 * 1024**2                           # the initial 21 MiB fit, the growth not
+    fitted = fit_memory(sc, limit)
+    assert fitted.max_cells == limit // (2 * 57) and fitted.peak_memory_bytes() <= limit
+    assert fit_memory(sc) is sc                    # the default limit leaves it as it is
+    with pytest.raises(SceneInputError, match="above the limit of 0.0156 GiB"):
+        fit_memory(sc, 16 * 1024**2)

@@ -28,7 +28,7 @@ CASES = [
     ("simulate --release-x=-1m", "puts the release outside the plane", 2),
     ("simulate --r0=-5cm", "--r0 must be positive, got '-5cm'", 2),
     ("simulate --r0 0cm", "--r0 must be positive", 2),
-    ("simulate --grain=-100um", "--grain must be positive, got '-100um'", 2),
+    ("simulate --grain=-100um", "--grain must be positive and at most 0.1 m, got '-100um'", 2),
     ("simulate --edge=-1mm", "--edge must be positive", 2),
     ("simulate --edge 0mm", "--edge must be positive", 2),
     ("simulate --h0 1e308m", "--h0 must be positive and at most 1000 m", 2),
@@ -75,6 +75,22 @@ CASES = [
     ("simulate --dx 1_0mm", "--dx: not '<number> <unit>': '1_0mm' (write the number in ASCII", 2),
     ("simulate --max-memory ４GiB", "--max-memory: not '<number> <unit>': '４GiB' (write", 2),
     ("simulate --r0 5٠cm", "--r0: not '<number> <unit>': '5٠cm' (write the number in ASCII", 2),
+    # options checked before any run: counts of at least one, lengths the scene can hold
+    ("bench --threads 0", "argument --threads: must be at least 1, got 0", 2),
+    ("bench --threads 1,0", "argument --threads: must be at least 1, got 0", 2),
+    ("bench --threads 1,abc", "argument --threads: expected a whole number in ASCII", 2),
+    ("bench --repeat 0", "argument --repeat: must be at least 1, got 0", 2),
+    ("bench --repeat=-3", "argument --repeat: must be at least 1, got -3", 2),
+    ("simulate --r0 1e-300m", "--r0 must be at least 1e-06 m, got '1e-300m'", 2),
+    ("simulate --dx 1e-300m", "--dx must be at least 1e-06 m, got '1e-300m'", 2),
+    ("simulate --dx 1e-300m --release-x 1e-300m --nx 3 --ny 3", "--dx must be at least 1e-06 m",
+     2),
+    ("simulate --mass 5e-324kg", "--mass '5e-324kg' makes a column 0 m tall, outside", 2),
+    ("simulate --grain 1e303m", "--grain must be positive and at most 0.1 m, got '1e303m'", 2),
+    # the open plane's padding counts: 3 x 3 cells of 0.1 mm pad to about 1000 x 1000
+    ("simulate --dx 0.1mm --nx 3 --ny 3 --release-x 0.15mm --max-memory 1MiB",
+     "the scene's 3 x 3 cells (padded to 1019 x 1019 so that the release lies inside the "
+     "open plane) need about 0.0551 GiB", 2),
 ]
 
 
@@ -308,3 +324,29 @@ def test_a_closed_standard_output_is_a_quiet_exit():
         os.close(write)
     assert out.stderr == ""          # no "internal error", no "Exception ignored"
     assert out.returncode == 141
+
+
+#: (saved --study JSON text, fragment): refused with exit 2 before any run.
+STUDY_CASES = [
+    ("[" * 100_000 + "]" * 100_000, "nested more than 32 deep"),
+    ('{"a": ' * 40 + "1" + "}" * 40, "nested more than 32 deep"),
+    ('{"cheapest": 1, "rows": 5}', "not the shape of a saved cost study (TypeError"),
+    ('{"all_clean": true, "rows": [1, 2]}', "not the shape of a saved stability study"),
+    ('{"rows": []}', "neither a cost nor a stability study JSON"),
+    ("{not json", "--study"),
+]
+
+
+@pytest.mark.parametrize("text,fragment", STUDY_CASES, ids=[c[1][:30] + str(i) for i, c in
+                                                            enumerate(STUDY_CASES)])
+def test_validate_refuses_a_bad_study_file_before_any_run(text, fragment, tmp_path,
+                                                          monkeypatch, capsys):
+    from slumplab.validation import harness
+
+    monkeypatch.setattr(harness, "run_harness", _boom)        # reached: exit 3
+    study = tmp_path / "study.json"
+    study.write_text(text, encoding="utf-8")
+    got, err = _run(["validate", "--study", str(study), "--out", str(tmp_path / "o")], capsys)
+    assert got == 2, err
+    assert fragment in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()

@@ -82,7 +82,7 @@ def fake_calibrate(monkeypatch):
     """calibrate without runs: the fit, the figures and --save replaced by records."""
     import slumplab.reports.commands.calibrate as C
     import slumplab.reports.figures_calibration as FC
-    import slumplab.validation.calibration.intervals as CI
+    import slumplab.validation.calibration.driver as CI
     import slumplab.validation.calibration.save as CS
 
     state = {"runs": 0, "saved": 0, "figures": ["objective.png"]}
@@ -148,6 +148,24 @@ def test_calibrate_checks_its_out_folder_before_the_fit_and_the_save(tmp_path, k
     assert fake_calibrate["runs"] == 0 and fake_calibrate["saved"] == 0
     if kind == "report.md":
         assert (out / "report.md").read_text(encoding="utf-8") == "my own report"
+
+
+def test_calibrate_saves_no_set_when_its_outputs_cannot_be_written(tmp_path, fake_calibrate,
+                                                                  monkeypatch, capsys):
+    """Class 13: the outputs are written before the set is saved, so an output that fails
+    to be written leaves no saved set."""
+    import slumplab.reports.figures_calibration as FC
+
+    def broken(result, folder):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(FC, "write_figures", broken)
+    out = tmp_path / "calib"
+    assert _calibrate(tmp_path, "--save", "keep", "--out", str(out)) == 2
+    err = capsys.readouterr().err
+    assert "--out: [Errno 28] No space left on device" in err and "Traceback" not in err
+    assert fake_calibrate["runs"] == 1 and fake_calibrate["saved"] == 0
+    assert not out.exists() and _siblings(out) == []
 
 
 # ----------------------------------------------------------------------------- validate
