@@ -29,11 +29,16 @@ def detect_format(text: str) -> str:
     """``empty`` for a file without rows, ``digitizer`` when one of its first two rows is
     numbers only (no unit row), else ``table`` (a two-row header: names, units)."""
     rows = []
-    for fields in csv.reader(io.StringIO(text, newline="")):
-        if fields and any(f.strip() for f in fields):
-            rows.append(fields)
-        if len(rows) == 2:
-            break
+    try:
+        for fields in csv.reader(io.StringIO(text, newline="")):
+            if fields and any(f.strip() for f in fields):
+                rows.append(fields)
+            if len(rows) == 2:
+                break
+    except csv.Error:
+        # a cell over the CSV reader's field limit, or a malformed quote: the table reader
+        # reports it with its row
+        return "table"
     if not rows:
         return "empty"
     if any(_looks_numeric(r) for r in rows):

@@ -18,6 +18,7 @@ tolerance files) goes through :func:`load_toml`.
 from __future__ import annotations
 
 import os
+import sys
 import re
 import tomllib
 from pathlib import Path
@@ -229,6 +230,17 @@ def load_toml(data, *, source: str | None = None, max_bytes: int = DEFAULT_MAX_B
         line = int(at.group(1)) if at and at.group(1) else None
         raise TOMLError(source, line, f"invalid TOML: {shorten(head, 2 * MAX_ECHO)}{tail}") \
             from None
+    except ValueError as exc:
+        # Python's limit on reading a decimal integer (sys.get_int_max_str_digits); tomllib
+        # lets it through as it is
+        if "integer string conversion" not in str(exc):
+            raise
+        limit = sys.get_int_max_str_digits()
+        long_run = re.search(rf"[0-9_]{{{limit + 1},}}", data)
+        line = data.count("\n", 0, long_run.start()) + 1 if long_run else None
+        raise TOMLError(source, line, f"an integer of more than {limit} digits (give the "
+                                      "number as a string with its unit, or fewer "
+                                      "digits)") from None
     except RecursionError:  # the scan bounds nesting; this is the last line of defence
         raise TOMLError(source, None, "nested too deeply to parse") from None
 

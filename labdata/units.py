@@ -28,7 +28,7 @@ _CHAINED_POWER = re.compile(r"(\*\*|\^)\s*[-+(]*\s*[0-9.]+\s*\)?\s*(\*\*|\^)")
 _LONG_DIGITS = re.compile(r"[0-9]{3,}")
 #: A decimal number with an optional unit after it; ASCII digits only (``\d`` would take
 #: any Unicode digit, and :func:`float` reads ``"١٠"`` as 10).
-NUMBER = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+NUMBER = r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
 _QUANTITY = re.compile(rf"\s*({NUMBER})\s*(.*?)\s*", re.ASCII | re.DOTALL)
 #: A leading number as :func:`float` would take it: decimal digits of any script
 #: (``\d`` without ``re.ASCII``), underscores, a point, an exponent.  One that holds a

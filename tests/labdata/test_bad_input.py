@@ -92,6 +92,22 @@ def _hex_mass(tmp):
     return [str(src)]
 
 
+def _decimal_mass(tmp):
+    """A mass given as a decimal TOML integer of 5000 digits (over Python's limit for
+    reading one, which tomllib lets through)."""
+    src = make_experiment(tmp / "e", tables=PERIM_ONLY)
+    toml = (src / "experiment.toml").read_text().replace('mass = "0.5 kg"',
+                                                         "mass = 1" + "0" * 4999)
+    (src / "experiment.toml").write_text(toml)
+    return [str(src)]
+
+
+def _long_header_single(tmp):
+    """A single CSV file whose first cell is over the CSV reader's field limit."""
+    (tmp / "perimeter.csv").write_text("x" * 140_000 + ",y\ncm,cm\n1,2\n")
+    return [str(tmp / "perimeter.csv"), "--experiment", "maeno2013-d100-M0.5-th00"]
+
+
 @dataclass(frozen=True)
 class Case:
     name: str
@@ -153,6 +169,10 @@ CASES = [
     Case("toml-integer-too-long-to-print", _hex_mass,
          "column 'release.mass': give a number with its unit as a string, e.g. "
          "\"<int too long to print> kg\""),
+    Case("toml-integer-over-python-digit-limit", _decimal_mass,
+         "an integer of more than 4300 digits"),
+    Case("csv-header-cell-over-field-limit", _long_header_single,
+         "perimeter.csv, row 1: malformed CSV: field larger than field limit (131072)"),
     # file content described for what it is
     Case("empty-file", _table("perimeter", b""), "empty file (no rows)"),
     Case("utf16-file", _table("perimeter", codecs.BOM_UTF16_LE + PERIMETER.encode("utf-16-le")),
@@ -314,3 +334,21 @@ def test_comb_perimeter_of_8000_vertices_checked_in_bounded_memory(cross, tmp_pa
         assert found, err[:2000]
         assert abs(float(found[1]) - 2001) < 1e-6 and abs(float(found[2]) - 99_995) < 1e-6
         assert not (tmp_path / "store").exists()
+
+
+def test_a_long_number_is_refused_in_time_linear_in_its_length(tmp_path):
+    """A cell of 100,000 digits and a stray character: the number pattern must not
+    backtrack (quadratic, minutes at this length).  The timeout only catches a hang."""
+    import subprocess
+    import sys
+
+    code = ("from slumplab.labdata.csvtable import parse_table\n"
+            "from slumplab.labdata.units import parse_quantity\n"
+            "r = parse_table('x,y\\ncm,cm\\n' + '1' * 100000 + '!,0\\n0,1\\n1,0\\n',"
+            " 'perimeter')\n"
+            "assert 'not a number' in r.problems[0].message\n"
+            "try:\n    parse_quantity('1' * 100000 + '! kg')\nexcept ValueError:\n    pass\n"
+            "print('ok')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
