@@ -27,6 +27,11 @@ ANGLE_UNITS = frozenset({"degree", "radian", "arcminute", "arcsecond", "millirad
                          "turn"})
 
 
+#: Unit names accepted for a ratio or percent column besides a bare number or
+#: ``dimensionless`` (a single one of them, to the power 1).
+PLAIN_DIMENSIONLESS_UNITS = frozenset({"percent", "permille", "ppm"})
+
+
 @dataclass(frozen=True)
 class Column:
     """One canonical column.
@@ -77,8 +82,11 @@ class Column:
         names = dict(unit._units)
         if self.kind == ANGLE:
             return len(names) == 1 and next(iter(names)) in ANGLE_UNITS and names[next(iter(names))] == 1
-        # ratio / percent: dimensionless and not an angle
-        return not any(n in ANGLE_UNITS for n in names)
+        # ratio / percent: a plain dimensionless unit (a pure number, a percentage); not an
+        # angle, and not a logarithmic or counting unit (dB, neper, octave), which pint
+        # also calls dimensionless
+        return all(n in PLAIN_DIMENSIONLESS_UNITS and p == 1 for n, p in names.items()) \
+            and len(names) <= 1
 
     def expected(self) -> str:
         """Human-readable statement of the required dimension (for error messages)."""
@@ -87,7 +95,8 @@ class Column:
         if self.kind == ANGLE:
             return "an angle unit (degree, radian, ...)"
         if self.kind in (RATIO, PERCENT):
-            return "dimensionless (e.g. 'dimensionless' or 'percent')"
+            return ("a plain dimensionless unit ('dimensionless', 'percent', 'permille' or "
+                    "'ppm')")
         return "no unit (text)"
 
 
@@ -209,4 +218,4 @@ def canonical_name(name: str, source: str | None = None) -> str | None:
 
 
 __all__ = ["Column", "COLUMNS", "SOURCE_ALIASES", "ANGLE_UNITS", "canonical_name",
-           "QUANTITY", "ANGLE", "RATIO", "PERCENT", "TEXT"]
+           "QUANTITY", "ANGLE", "RATIO", "PERCENT", "TEXT", "PLAIN_DIMENSIONLESS_UNITS"]

@@ -17,6 +17,69 @@ from .units import format_number as _n
 from .units import format_unit
 
 
+#: Physical bounds of a release record, in SI units (column -> (low, high, unit)): far
+#: beyond any laboratory slump, tight enough that every quantity a scene derives from them
+#: (the column height, areas and volumes) is a normal, finite double.
+RELEASE_BOUNDS = {
+    "mass": (1e-6, 1e4, "kg"),                 # a milligram to ten tonnes
+    "r0": (1e-3, 10.0, "m"),                   # a millimetre to ten metres
+    "h0": (1e-6, 1000.0, "m"),                 # a micrometre to a kilometre
+    "aspect_ratio": (1e-3, 1e3, "dimensionless"),
+    "bulk_density": (10.0, 25_000.0, "kg/m**3"),
+    "grain_diameter": (1e-6, 0.1, "m"),        # a micrometre to coarse gravel
+}
+
+#: Two pins of a profile table closer than this count as one pin measured twice [m].
+PIN_MIN_DISTANCE = 1e-4
+
+
+def _release_bounds(mags, p) -> None:
+    """Each bounded release quantity, and the column height h0 each record implies, within
+    :data:`RELEASE_BOUNDS`; an out-of-range derived value is reported on the key it is
+    derived from, with its value (and only when the values it comes from are in range)."""
+    bad: set[tuple[int, str]] = set()
+    for col, (lo, hi, unit) in RELEASE_BOUNDS.items():
+        for i, v in enumerate(mags(col, unit)):
+            if not math.isnan(v) and v > 0 and not lo <= v <= hi:
+                p(i, col, f"must lie in [{lo:g}, {hi:g}] {unit}, got {v:.3g} {unit}")
+                bad.add((i, col))
+    lo, hi, _ = RELEASE_BOUNDS["h0"]
+    mass, rho, r0 = mags("mass", "kg"), mags("bulk_density", "kg/m**3"), mags("r0", "m")
+    ratio = mags("aspect_ratio", "dimensionless")
+    with np.errstate(all="ignore"):
+        from_mass = mass / (rho * math.pi * r0 * r0)
+        from_ratio = ratio * r0
+    for i in range(len(mass)):
+        for col, h, how, inputs in (
+                ("mass", from_mass[i], "M / (rho pi r0^2)", ("mass", "bulk_density", "r0")),
+                ("aspect_ratio", from_ratio[i], "A r0", ("aspect_ratio", "r0"))):
+            if math.isnan(h) or lo <= h <= hi or any((i, c) in bad for c in inputs):
+                continue
+            p(i, col, f"derived column height h0 = {how} = {h:.3g} m lies outside "
+                      f"[{lo:g}, {hi:g}] m")
+
+
+def _close_pins(x, y, rows, p) -> None:
+    """Pins closer than :data:`PIN_MIN_DISTANCE` are duplicates: one depth per pin.  Each
+    pin is compared with those in its own and the eight neighbouring squares of that size,
+    so the check is linear in the number of pins."""
+    d = PIN_MIN_DISTANCE
+    grid: dict[tuple[int, int], list[int]] = {}
+    for i, (a, b) in enumerate(zip(x, y)):
+        if math.isnan(a) or math.isnan(b):
+            continue
+        ka, kb = math.floor(a / d), math.floor(b / d)
+        near = next((j for da in (-1, 0, 1) for db in (-1, 0, 1)
+                     for j in grid.get((ka + da, kb + db), ())
+                     if math.hypot(a - x[j], b - y[j]) < d), None)
+        if near is not None:
+            how = "same (x, y) as" if (a, b) == (x[near], y[near]) else \
+                f"within {_n(d * 1e3)} mm of"
+            p(i, None, f"duplicate pin: {how} row {rows[near]} (one depth per pin)")
+        else:
+            grid.setdefault((ka, kb), []).append(i)
+
+
 def check_table(frame: pd.DataFrame, kind: str, *, filename: str = "<table>",
                 rows: tuple[int, ...] | None = None):
     """Check a parsed table's values against its kind's rules.
@@ -91,6 +154,7 @@ def check_table(frame: pd.DataFrame, kind: str, *, filename: str = "<table>",
         positive("aspect_ratio", "dimensionless")
         positive("bulk_density", "kg/m**3")
         positive("grain_diameter", "m")
+        _release_bounds(mags, p)
         for i, s in enumerate(mags("slope", "degree")):
             if not (0.0 <= s < 90.0):
                 p(i, "slope", f"slope must be in [0, 90) degrees, got {_n(s)} degree")
@@ -120,15 +184,7 @@ def check_table(frame: pd.DataFrame, kind: str, *, filename: str = "<table>",
     elif kind == "profile":
         positive("depth", "m", strict=False)
         if {"x", "y"} <= set(frame.columns):
-            first: dict[tuple[float, float], int] = {}
-            for i, xy in enumerate(zip(mags("x", "m"), mags("y", "m"))):
-                if math.isnan(xy[0]) or math.isnan(xy[1]):
-                    continue
-                if xy in first:
-                    p(i, None, f"duplicate pin: same (x, y) as row {rows[first[xy]]} (one depth "
-                               "per pin)")
-                else:
-                    first[xy] = i
+            _close_pins(mags("x", "m"), mags("y", "m"), rows, p)
     elif kind == "front":
         t = mags("t", "s")
         for i in range(1, len(t)):
@@ -206,4 +262,4 @@ def _check_perimeter(frame, rows, filename, p, notes):
     return frame, rows
 
 
-__all__ = ["check_table"]
+__all__ = ["check_table", "RELEASE_BOUNDS", "PIN_MIN_DISTANCE"]

@@ -145,6 +145,30 @@ CASES = [
     Case("perimeter-overflows-in-SI",
          _table("perimeter", "x,y\nparsec,parsec\n-1e300,0\n0,-1\n1,0\n0,1\n"),
          "not a finite number in SI units"),
+    # derived values checked where they enter: within stated physical bounds
+    Case("aspect-ratio-1e308", _release(aspect_ratio="1e308 dimensionless"),
+         "experiment.toml, column 'release.aspect_ratio': must lie in [0.001, 1000] "
+         "dimensionless, got 1e+308"),
+    Case("aspect-ratio-derived-h0", _release(aspect_ratio="900 dimensionless", r0="5 m"),
+         "column 'release.aspect_ratio': derived column height h0 = A r0 = 4.5e+03 m lies "
+         "outside [1e-06, 1000] m"),
+    Case("grain-1e303-m", _release(grain_diameter="1e303 m"),
+         "column 'release.grain_diameter': must lie in [1e-06, 0.1] m, got 1e+303 m"),
+    Case("mass-5e-324-kg", _release(mass="5e-324 kg"),
+         "column 'release.mass': must lie in [1e-06, 10000] kg, got 4.94e-324 kg\n"),
+    Case("mass-1e300-kg", _release(mass="1e300 kg"),
+         "column 'release.mass': must lie in [1e-06, 10000] kg, got 1e+300 kg"),
+    Case("mass-derived-h0", _release(mass="9000 kg", r0="1 cm"),
+         "column 'release.mass': derived column height h0 = M / (rho pi r0^2) = 2.05e+04 m"),
+    # dimensionless fields take plain dimensionless units only
+    Case("aspect-ratio-in-dB", _release(aspect_ratio="3 dB"),
+         "column 'release.aspect_ratio': unit 'decibel' is"),
+    Case("aspect-ratio-in-neper", _release(aspect_ratio="1 neper"),
+         "column 'release.aspect_ratio': unit 'neper' is"),
+    # pins closer than the stated distance are one pin measured twice
+    Case("pins-closer-than-0.1-mm",
+         _table("profile", "x,y,depth\ncm,cm,mm\n0,0,1\n5,0,2\n0.005,0.005,3\n"),
+         "row 5: duplicate pin: within 0.1 mm of row 3"),
     # ASCII digits only
     Case("arabic-indic-digits-in-table", _table("perimeter", "x,y\ncm,cm\n١٠,0\n0,-8\n20,0\n"),
          "not a number: '١٠'"),
