@@ -22,8 +22,9 @@ from dataclasses import dataclass, field
 from slumplab.model import paper
 from slumplab.model import Coulomb, MuI, Outputs, Scene, paper_scene
 
-from .units import (ReleaseSI, UnitInputError, friction_rows_si, measurements_si,
-                    parse_length, release_si)
+from .units import (ReleaseSI, UnitInputError, friction_rows_si,
+                    measurement_uncertainties_si, measurements_si, parse_length, release_si,
+                    stated_input_uncertainties)
 
 #: The paper's plane: 2 m down-slope x 1.2 m across (Section II).
 PLANE_LENGTH, PLANE_WIDTH = paper.PLANE_LENGTH, paper.PLANE_WIDTH
@@ -228,12 +229,15 @@ class Case:
     measured : dict of str to numpy.ndarray
         ``perimeter`` (n, 2) [m], ``profile`` (n, 3) [m], ``front`` (n, 2) [s, m]; only kinds
         present.
+    snapshot : Snapshot, optional
+        The uncertainties read with ``measured``, in the same view of the store.
     """
 
     release: ReleaseSI
     params: ParamSet
     resolution: Resolution
     measured: dict = field(default_factory=dict, hash=False, compare=False)
+    snapshot: "Snapshot | None" = field(default=None, hash=False, compare=False)
 
     @property
     def case_id(self) -> str:
@@ -268,18 +272,102 @@ def _safe(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]", "_", text)
 
 
-def load_experiments(store, experiments=None):
-    """(ReleaseSI, measurements) for every experiment of the store (or the ids given)."""
+@dataclass(frozen=True)
+class Refused:
+    """An experiment validate cannot build a run of, and why.
+
+    Attributes
+    ----------
+    experiment_id : str
+    reason : str
+        One line naming what is wrong (a value out of the solver's range, a table that
+        cannot be converted).
+    """
+
+    experiment_id: str
+    reason: str
+
+
+#: What building an experiment's cases may raise on values the lab-data layer let through;
+#: any of them makes the experiment a :class:`Refused` one.
+BUILD_ERRORS = (ValueError, TypeError, ArithmeticError, KeyError, IndexError)
+
+
+def load_experiments(store, experiments=None, refused: list | None = None):
+    """(ReleaseSI, measurements, Snapshot) for every experiment of the store (or the ids
+    given).
+
+    Every experiment's release, tables and their uncertainties are read once, under one
+    :meth:`~slumplab.labdata.store.Store.reading` view of the store, so that an ingest
+    meanwhile cannot mix two versions: each item is ``(ReleaseSI, measurements,
+    Snapshot)``.
+
+    Parameters
+    ----------
+    store : labdata.store.Store
+    experiments : iterable of str, optional
+    refused : list, optional
+        Where an experiment that cannot be converted goes, as a :class:`Refused`; without
+        it the error is raised.
+    """
     ids = store.experiment_ids() if experiments is None else list(experiments)
     out = []
-    for eid in ids:
-        rel = release_si(store.release(eid))
-        out.append((rel, measurements_si(store.measurements(eid))))
+    with store.reading():
+        for eid in ids:
+            try:
+                raw = store.release(eid)
+                tables = store.measurements(eid)
+                rel = release_si(raw)
+                measured = measurements_si(tables)
+                snapshot = Snapshot(measurement_uncertainties_si(tables),
+                                    stated_input_uncertainties(store, raw))
+            except BUILD_ERRORS as exc:
+                if refused is None:
+                    raise
+                refused.append(Refused(eid, _reason(exc)))
+                continue
+            out.append((rel, measured, snapshot))
     return out
 
 
+@dataclass(frozen=True)
+class Snapshot:
+    """What one reading of the store gave for an experiment besides its tables.
+
+    Attributes
+    ----------
+    measurement_u : dict
+        ``{kind: {column: array [SI]}}`` (:func:`measurement_uncertainties_si`).
+    stated : dict
+        ``{input: (standard uncertainty [SI], source)}``
+        (:func:`stated_input_uncertainties`).
+    """
+
+    measurement_u: dict
+    stated: dict
+
+
+def _reason(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 300 else text[:300] + " ..."
+
+
+#: Fewest cells of a case's grid across the release radius: a column narrower than this
+#: is not resolved by the grid, and its deposit would say nothing about the experiment.
+MIN_RELEASE_CELLS = 2
+
+
+def _check_on_grid(rel, resolution: Resolution) -> None:
+    """Lengths relative to the grid: the release radius spans :data:`MIN_RELEASE_CELLS`
+    cells of ``resolution``."""
+    if not rel.r0 >= MIN_RELEASE_CELLS * resolution.dx:
+        raise ValueError(f"the release radius r0 = {rel.r0 * 1e3:.3g} mm spans "
+                         f"{rel.r0 / resolution.dx:.3g} cells of {resolution.dx * 1e3:g} mm, "
+                         f"fewer than {MIN_RELEASE_CELLS}; choose a finer --resolution")
+
+
 def build_cases(store, resolution: Resolution, selection: str = "default",
-                experiments=None, params=None) -> list[Case]:
+                experiments=None, params=None, refused: list | None = None) -> list[Case]:
     """Every validation case of a store.
 
     Parameters
@@ -296,6 +384,10 @@ def build_cases(store, resolution: Resolution, selection: str = "default",
         Compare every experiment with these sets only (a saved set,
         :func:`saved_param_sets`), in place of the best fit and the Table II sets;
         ``selection="full"`` adds the Table II sets.
+    refused : list, optional
+        Collects each experiment whose cases cannot be built (a value the solver does not
+        take, a table that cannot be converted) as a :class:`Refused`, and the others are
+        built; without it the first such error is raised.
 
     Returns
     -------
@@ -306,7 +398,7 @@ def build_cases(store, resolution: Resolution, selection: str = "default",
     table = table_ii_sets(store)
     fits = best_fit_sets(store)
     cases = []
-    for rel, measured in load_experiments(store, experiments):
+    for rel, measured, snap in load_experiments(store, experiments, refused):
         sets = []
         bf = best_fit_for(rel.slope, fits)
         if params is not None:
@@ -315,8 +407,16 @@ def build_cases(store, resolution: Resolution, selection: str = "default",
             sets.append(bf)
         if selection == "full" or (measured and params is None):
             sets += table
-        for ps in sets:
-            cases.append(Case(rel, ps, resolution, measured))
+        mine = [Case(rel, ps, resolution, measured, snap) for ps in sets]
+        if refused is not None:
+            try:
+                _check_on_grid(rel, resolution)
+                for c in mine:
+                    c.scene()           # built once here: a bad value is this experiment's
+            except BUILD_ERRORS as exc:
+                refused.append(Refused(rel.experiment_id, _reason(exc)))
+                continue
+        cases += mine
     return cases
 
 
@@ -324,4 +424,4 @@ __all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "DEFAULT_ORDER", "ORDER
            "SELECTIONS", "Resolution",
            "parse_resolution", "ParamSet", "table_ii_sets", "best_fit_sets", "best_fit_for",
            "saved_param_sets", "param_sets_of",
-           "Case", "load_experiments", "build_cases"]
+           "Case", "Refused", "Snapshot", "BUILD_ERRORS", "MIN_RELEASE_CELLS", "load_experiments", "build_cases"]

@@ -27,7 +27,6 @@ from .engine import Progress, run_scenes
 from .results import HarnessResult, write_results
 from .rows import (COLUMNS, DEFAULT_GATE, TIERS, VERDICTS, HarnessError, Row, apply_gate,
                    gate_in_force, make_row, parse_gate, summarize)
-from .units import measurement_uncertainties_si, stated_input_uncertainties
 from slumplab.validation.tiers.validation import (EDGE_GRAINS, EDGE_H0, edge_summary,
     error_matrix, validation_rows)
 
@@ -110,10 +109,12 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
     tol = tolerances or tolmod.load()
     udef = _uncertainty_defaults(tol)
     tiers = tuple(t for t in TIERS if t in set(tiers))
-    cases = build_cases(store, resolution, selection, experiments, params) \
+    refused: list = []
+    cases = build_cases(store, resolution, selection, experiments, params, refused) \
         if "validation" in tiers else []
-    gate_tiers, patterns, gate_inc = parse_gate(gate, [c.case_id for c in cases],
-                                                [c.experiment_id for c in cases])
+    gate_tiers, patterns, gate_inc = parse_gate(
+        gate, [c.case_id for c in cases] + [_refused_case_id(r) for r in refused],
+        [c.experiment_id for c in cases] + [r.experiment_id for r in refused])
     jobs: dict = {}
     ver_jobs = dict(verif.verification_jobs()) if "verification" in tiers else {}
     rep = repro.reproduction_jobs(resolution) if "reproduction" in tiers else []
@@ -122,9 +123,10 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
     jobs.update({j: s for j, s, _ in rep})
     for c in cases:
         jobs[c.case_id] = c.scene()
-    releases = {c.experiment_id: c.release for c in cases}
-    stated = {e: {**stated_input_uncertainties(store, store.release(e)),
-                  **(input_uncertainties or {})} for e in releases}
+    # what the store said when the cases were built (one reading): never read again
+    snapshots = {c.experiment_id: c.snapshot for c in cases}
+    stated = {e: {**snap.stated, **(input_uncertainties or {})}
+              for e, snap in snapshots.items()}
     num_jobs, inp_jobs = unc.plan_jobs(cases, uncertainty, udef, stated)
     jobs.update(num_jobs)
     jobs.update(inp_jobs)
@@ -145,8 +147,7 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
         rrows, fits = repro.reproduction_rows(points, tol, make_row)
         rows += rrows
     infos = []
-    meas_unc = {e: measurement_uncertainties_si(store.measurements(e)) for e in releases} \
-        if cases else {}
+    meas_unc = {e: snap.measurement_u for e, snap in snapshots.items()}
 
     def case_rows(c, recs):
         return _case_rows(c, recs, uncertainty, udef, stated.get(c.experiment_id),
@@ -163,6 +164,7 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
         crow, info, judged[c.case_id] = per_case[c.case_id]
         rows += crow
         infos.append(info)
+    rows += [_refused_row(r) for r in refused]
     apply_gate(rows, gate_tiers, patterns, gate_inc)
     measured = {c.experiment_id: c.measured for c in cases}
     claims = claims_beside_ours(store, infos, rows) if {"validation", "reproduction"} & set(tiers) \
@@ -193,6 +195,18 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
         gate=gate_in_force(gate, tiers), tolerance_source=tol.source,
         selection=selection, store=str(store.root) if store.root else "(bundled only)",
         uncertainty=uncertainty, judged=judged)
+
+
+def _refused_case_id(refused) -> str:
+    return f"{refused.experiment_id}/not built"
+
+
+def _refused_row(refused) -> Row:
+    """The failed row of an experiment whose cases could not be built: its reason, and
+    no run."""
+    return make_row("validation", _refused_case_id(refused), refused.experiment_id, "-", "-",
+                    "build", math.nan, math.nan, None, verdict="fail",
+                    extra_reason=f"cannot build a run of this experiment: {refused.reason}")
 
 
 def _case_rows(c, records, mode, udef, stated, meas_unc, tol):

@@ -250,3 +250,75 @@ def test_scheduler_without_dask_is_a_usage_error(tmp_path, capsys):
     rc = main(["validate", "--tiers", "verification", "--scheduler", "tcp://127.0.0.1:1",
                "--no-cache", "--quiet", "--out", str(tmp_path / "o")])
     assert rc == 2 and "slumplab[dask]" in capsys.readouterr().err
+
+
+# ------------------------------------------------------- one store version, bad experiments
+def test_an_experiment_that_cannot_be_built_is_a_failed_case_and_the_rest_run(
+        store_dir, cache_dir, tmp_path):
+    """Class 4: a release narrower than two cells of the grid is refused as a failed case
+    with its reason; the other experiment of the same validate is judged as usual."""
+    import shutil
+
+    root = tmp_path / "store"
+    shutil.copytree(store_dir, root)
+    src = tmp_path / "narrow"
+    src.mkdir()
+    (src / "perimeter.csv").write_text("x,y\ncm,cm\n-1,0\n0,-1\n1,0\n0,1\n-1,0\n")
+    (src / "experiment.toml").write_text(
+        '[experiment]\nid = "narrow-001"\ndescription = "a 1 mm column"\n[release]\n'
+        'material = "ballotini-100"\ngrain_diameter = "100 um"\nmass = "1 g"\n'
+        'r0 = "1 mm"\nslope = "5 deg"\nbulk_density = "1.4 g/cm^3"\n'
+        '[tables]\nperimeter = "perimeter.csv"\n')
+    ingest(src, root)
+    out = tmp_path / "out"
+    code = main(["validate", "--store", str(root), "--out", str(out), "--cache",
+                 str(cache_dir), "--resolution", "quick", "--jobs", "1", "--quiet",
+                 "--tiers", "validation", "--uncertainty", "none",
+                 "--experiments", f"{EXP_ID},narrow-001"])
+    assert code == 1
+    rows = _rows(out)
+    bad = [r for r in rows if r["experiment_id"] == "narrow-001"]
+    assert len(bad) == 1 and bad[0]["verdict"] == "fail" and bad[0]["gated"]
+    assert "cannot build a run of this experiment: the release radius r0 = 1 mm spans " \
+           "0.1 cells of 10 mm, fewer than 2" in bad[0]["reason"]
+    good = [r for r in rows if r["experiment_id"] == EXP_ID]
+    assert any(r["case_id"] == f"{EXP_ID}/{MATCHING_SET}" and r["metric"] == "x_d"
+               and r["verdict"] == "pass" for r in good)
+    assert "narrow-001" in (out / "report.md").read_text(encoding="utf-8")
+
+
+def test_one_store_version_per_validate(store_dir, cache_dir, tmp_path, monkeypatch):
+    """Class 10: the tables and their uncertainties are read once, before the runs; an
+    ingest --force during the runs does not reach this validate's rows."""
+    import shutil
+
+    from slumplab.validation import harness
+
+    root = tmp_path / "store"
+    shutil.copytree(store_dir, root)
+    real = harness.run_scenes
+
+    def runs_then_ingest(*a, **k):
+        records = real(*a, **k)
+        src = tmp_path / "v2"
+        src.mkdir()
+        (src / "profile.csv").write_text("x,y,depth\nm,m,m\n0.0,0.0,0.02\n0.05,0.0,0.01\n")
+        ingest(src / "profile.csv", root, force=True, kind="profile", experiment=EXP_ID,
+               uncertainty="5 mm")
+        return records
+
+    old_depth = float(open_store(root).measurements(EXP_ID)["profile"]["depth"]
+                      .pint.to("m").pint.magnitude.max())
+    monkeypatch.setattr(harness, "run_scenes", runs_then_ingest)
+    kw = dict(resolution=parse_resolution("quick"), n_jobs=1, tiers=["validation"],
+              experiments=[EXP_ID], quiet=True, uncertainty="none", cache_dir=cache_dir)
+    res = run_harness(open_store(root), **kw)
+    assert len(open_store(root).measurements(EXP_ID)["profile"]) == 2   # the new version
+    h_inf = [r for r in res.rows if r.metric == "h_inf"]
+    assert h_inf and all(r.u_meas is None for r in h_inf)       # the old version states none
+    assert all(r.measured == pytest.approx(old_depth) for r in h_inf)
+    # the control: a validate after the ingest sees the new version, its values and its
+    # stated uncertainty
+    monkeypatch.setattr(harness, "run_scenes", real)
+    new = [r for r in run_harness(open_store(root), **kw).rows if r.metric == "h_inf"]
+    assert new and all(r.measured == pytest.approx(0.02) and r.u_meas for r in new)
