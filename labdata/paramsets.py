@@ -34,7 +34,8 @@ from .columns import quantity_series
 from .csvtable import format_table, parse_table, read_table
 from .rules import check_table
 from .safeio import atomic_write_bytes, decode_bytes, read_limited
-from .schema import EXPERIMENT_ID, KINDS, TableError, echo, format_problems, name_problem
+from .schema import (EXPERIMENT_ID, KINDS, TableError, echo, format_problems, name_problem,
+                     shorten)
 from .storefiles import verify_manifest
 
 SECTION = "friction_sets"
@@ -116,7 +117,14 @@ def check_name(store, name: str, force: bool = False) -> None:
     if store.root is None:
         raise SavedSetError("no user store to save into: give --store DIR (or set "
                             "SLUMPLAB_STORE)")
-    if not force and name in saved_set_names(store):
+    names = saved_set_names(store)
+    other = next((n for n in names if n != name and n.casefold() == name.casefold()), None)
+    if other is not None:
+        raise SavedSetError(f"a friction parameter set {other!r} is already saved in "
+                            f"{store.root}, and {name!r} differs from it only by case (a "
+                            "case-insensitive file system would take them for one); "
+                            "choose another name")
+    if not force and name in names:
         raise SavedSetError(f"a friction parameter set {name!r} is already saved in "
                             f"{store.root}: use --force to replace it (the previous version "
                             "is kept in .history)")
@@ -151,14 +159,152 @@ def load_saved_set(store, name: str) -> SavedSet:
         text = decode_bytes(data, str(path), problems) if data is not None else None
         try:
             prov = json.loads(text) if text is not None else None
+        except RecursionError:
+            problems.append(f"{path}: nested more than {MAX_PROVENANCE_DEPTH} deep")
+            prov = None
         except ValueError as exc:
-            problems.append(f"{path}: not JSON ({exc})")
+            problems.append(f"{path}: not JSON ({echo(str(exc))})")
+            prov = None
+        if prov is not None and not _depth_within(prov, MAX_PROVENANCE_DEPTH):
+            problems.append(f"{path}: nested more than {MAX_PROVENANCE_DEPTH} deep")
             prov = None
         if not isinstance(prov, dict):
             msgs = [p if isinstance(p, str) else str(p) for p in problems]
             raise SavedSetError(f"saved set {name!r}: unreadable provenance "
                                 f"({'; '.join(msgs) or 'not a JSON object'})")
+        bad = provenance_problems(prov) or _disagreements(prov, frame)
+        if bad:
+            raise SavedSetError(f"saved set {name!r}, {PROVENANCE}: " + "; ".join(bad[:5]))
     return SavedSet(name, frame, prov, folder)
+
+
+#: Deepest nesting of a provenance record (a saved one nests five deep).
+MAX_PROVENANCE_DEPTH = 16
+#: How far a parameter in the provenance record may lie from the table's value [degree,
+#: or - for I0]: the table is written from the same numbers, so only a hand edit differs.
+PROVENANCE_TOLERANCE = 1e-6
+
+
+def _depth_within(obj, limit: int) -> bool:
+    """Whether parsed JSON nests no deeper than ``limit`` (walked without recursion)."""
+    stack = [(obj, 1)]
+    while stack:
+        o, d = stack.pop()
+        if isinstance(o, (dict, list)):
+            if d > limit:
+                return False
+            stack.extend((v, d + 1) for v in (o.values() if isinstance(o, dict) else o))
+    return True
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_bound(v) -> bool:
+    return v is None or _is_number(v)
+
+
+def provenance_problems(prov: dict) -> list[str]:
+    """What is of the wrong type in a provenance record, as the report reads it.
+
+    Parameters
+    ----------
+    prov : dict
+        Parsed ``provenance.json``.
+
+    Returns
+    -------
+    list of str
+        One line per problem, each naming the key; empty when the record is usable.
+    """
+    out: list[str] = []
+
+    def want(ok: bool, key: str, what: str) -> bool:
+        if not ok:
+            out.append(f"{key} must be {what}")
+        return ok
+
+    for key in ("name", "saved_utc", "solver_version"):
+        if key in prov:
+            want(isinstance(prov[key], str), key, "a string")
+    if "command" in prov:
+        want(prov["command"] is None or isinstance(prov["command"], str), "command",
+             "a string or null")
+    exps = prov.get("experiments", [])
+    want(isinstance(exps, list) and all(isinstance(e, str) for e in exps), "experiments",
+         "a list of strings")
+    res = prov.get("resolution", {})
+    if want(isinstance(res, dict), "resolution", "an object"):
+        if "name" in res:
+            want(isinstance(res["name"], str), "resolution.name", "a string")
+        if "dx_m" in res:
+            want(_is_number(res["dx_m"]) and res["dx_m"] > 0, "resolution.dx_m",
+                 "a positive number")
+    laws = prov.get("laws", {})
+    if not want(isinstance(laws, dict), "laws", "an object"):
+        return out
+    for law, r in laws.items():
+        tag = f"laws.{shorten(str(law))}"
+        if not want(isinstance(r, dict), tag, "an object"):
+            continue
+        if "set_id" in r:
+            want(isinstance(r["set_id"], str), f"{tag}.set_id", "a string")
+        params = r.get("parameters")
+        if not want(isinstance(params, dict) and all(_is_number(v) for v in params.values()),
+                    f"{tag}.parameters", "an object of finite numbers"):
+            continue
+        for key in ("ci95", "ci95_kind", "identifiable", "standard_error"):
+            want(isinstance(r.get(key), dict) and all(n in r[key] for n in params),
+                 f"{tag}.{key}", "an object with an entry for each parameter")
+        ci = r.get("ci95") if isinstance(r.get("ci95"), dict) else {}
+        for n in params:
+            v = ci.get(n)
+            want(isinstance(v, list) and len(v) == 2 and all(_is_bound(b) for b in v),
+                 f"{tag}.ci95.{shorten(str(n))}", "a pair of numbers or nulls")
+        obj = r.get("objective")
+        want(isinstance(obj, dict) and all(k in obj and _is_bound(obj[k]) for k in
+                                           ("chi2", "n_residuals", "reduced_chi2")),
+             f"{tag}.objective", "an object with chi2, n_residuals and reduced_chi2")
+        for key, kind in (("fixed", dict), ("correlation", dict), ("messages", list),
+                          ("units", dict)):
+            if r.get(key) is not None:
+                want(isinstance(r[key], kind), f"{tag}.{key}",
+                     "an object" if kind is dict else "a list")
+        if isinstance(r.get("correlation"), dict):
+            want(all(_is_bound(v) for v in r["correlation"].values()), f"{tag}.correlation",
+                 "an object of numbers or nulls")
+    return out
+
+
+def _disagreements(prov: dict, frame: pd.DataFrame) -> list[str]:
+    """Where the provenance's fitted parameters and the table's values differ (a hand edit
+    of one of them), and laws of either without the other."""
+    from .columns import magnitudes
+
+    table = {}
+    for i in range(len(frame)):
+        sid = str(frame["set_id"].iloc[i])
+        table[sid] = {c: float(magnitudes(frame[c].iloc[[i]], u)[0])
+                      for c, u in _UNITS.items() if c in frame.columns}
+    out = []
+    laws = prov.get("laws", {})
+    named = set()
+    for law, r in laws.items():
+        sid = r.get("set_id", law)
+        named.add(sid)
+        if sid not in table:
+            out.append(f"law {echo(law)} names set {echo(sid)}, which {TABLE} does not hold")
+            continue
+        for n, v in r["parameters"].items():
+            t = table[sid].get(n, math.nan)
+            if not abs(v - t) <= PROVENANCE_TOLERANCE:
+                out.append(f"{sid}: {n} = {v:g} in {PROVENANCE} but {t:g} in {TABLE} "
+                           "(the files disagree; save the set again)")
+    if laws:
+        out += [f"set {echo(sid)} of {TABLE} has no law in {PROVENANCE}"
+                for sid in table if sid not in named]
+    return out
 
 
 def set_frame(rows: list[dict]) -> pd.DataFrame:
@@ -229,4 +375,5 @@ def save_set(store, name: str, rows: list[dict], provenance: dict,
 
 
 __all__ = ["SECTION", "TABLE", "PROVENANCE", "SavedSet", "SaveResult", "SavedSetError",
-           "saved_set_names", "check_name", "load_saved_set", "set_frame", "save_set"]
+           "saved_set_names", "check_name", "load_saved_set", "set_frame", "save_set",
+           "provenance_problems", "MAX_PROVENANCE_DEPTH", "PROVENANCE_TOLERANCE"]

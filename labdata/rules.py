@@ -59,6 +59,41 @@ def _release_bounds(mags, p) -> None:
                       f"[{lo:g}, {hi:g}] m")
 
 
+#: Largest mu(I) constant I0 a friction set may state [-] (the paper's is 0.3).
+MAX_I0 = 10.0
+
+#: The parameters each friction model needs (a row without one of them is refused).
+_MODEL_PARAMETERS = {"coulomb": ("delta",), "mu_i": ("delta_s", "delta_2", "i0")}
+
+
+def _check_friction_sets(mags, texts, rows, p) -> None:
+    """Friction angles in (0, 90) degrees, 0 < I0 <= :data:`MAX_I0`, each model's
+    parameters present, delta_s <= delta_2, and each set id once (case-insensitively)."""
+    vals = {c: mags(c, "degree") for c in ("delta", "delta_s", "delta_2")}
+    vals["i0"] = mags("i0", "dimensionless")
+    for c in ("delta", "delta_s", "delta_2"):
+        for i, v in enumerate(vals[c]):
+            if not math.isnan(v) and not 0.0 < v < 90.0:
+                p(i, c, f"a friction angle must lie in (0, 90) degrees, got {v:g} degree")
+    for i, v in enumerate(vals["i0"]):
+        if not math.isnan(v) and not 0.0 < v <= MAX_I0:
+            p(i, "i0", f"I0 must lie in (0, {MAX_I0:g}], got {v:g}")
+    for i, fm in enumerate(texts("friction_model")):
+        for c in _MODEL_PARAMETERS.get(fm, ()):
+            if math.isnan(vals[c][i]):
+                p(i, c, f"missing value: a {fm} set needs {c}")
+        if fm == "mu_i" and vals["delta_s"][i] > vals["delta_2"][i]:
+            p(i, "delta_s", f"delta_s ({vals['delta_s'][i]:g} degree) must not exceed "
+                            f"delta_2 ({vals['delta_2'][i]:g} degree)")
+    seen: dict[str, int] = {}
+    for i, sid in enumerate(texts("set_id")):
+        key = str(sid).casefold()
+        if key in seen:
+            p(i, "set_id", f"duplicate set id {echo(sid)} (also row {rows[seen[key]]})")
+        else:
+            seen[key] = i
+
+
 def _close_pins(x, y, rows, p) -> None:
     """Pins closer than :data:`PIN_MIN_DISTANCE` are duplicates: one depth per pin.  Each
     pin is compared with those in its own and the eight neighbouring squares of that size,
@@ -224,6 +259,8 @@ def check_table(frame: pd.DataFrame, kind: str, *, filename: str = "<table>",
             if fm not in FRICTION_MODELS:
                 p(i, "friction_model",
                   f"unknown friction model {echo(fm)} (one of {FRICTION_MODELS})")
+        if kind == "friction_sets":
+            _check_friction_sets(mags, texts, rows, p)
     return frame, problems, notes
 
 

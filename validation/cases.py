@@ -352,6 +352,33 @@ def _reason(exc: BaseException) -> str:
     return text if len(text) <= 300 else text[:300] + " ..."
 
 
+def stopping_warnings(store, params, experiments=None) -> list[str]:
+    """One line for each parameter set and experiment where the mass will not stop: the
+    friction at rest (tan delta, or tan delta_s under mu(I)) does not exceed the slope's
+    tan theta, so the run goes on until its time limit.
+
+    Parameters
+    ----------
+    store : labdata.store.Store
+    params : list of ParamSet
+    experiments : iterable of str, optional
+        Default: every experiment of the store.
+    """
+    ids = store.experiment_ids() if experiments is None else list(experiments)
+    out = []
+    with store.reading():
+        slopes = {e: release_si(store.release(e)).slope for e in ids}
+    for ps in params:
+        mu = ps.friction().mu_static
+        for e, slope in slopes.items():
+            if math.tan(slope) >= mu:
+                out.append(f"parameter set {ps.set_id}: friction at rest "
+                           f"{math.degrees(math.atan(mu)):.4g} deg does not exceed the "
+                           f"{math.degrees(slope):.4g} deg slope of {e}: the mass will not "
+                           "stop, and its runs go on to their time limit")
+    return out
+
+
 #: Fewest cells of a case's grid across the release radius: a column narrower than this
 #: is not resolved by the grid, and its deposit would say nothing about the experiment.
 MIN_RELEASE_CELLS = 2
@@ -424,4 +451,4 @@ __all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "DEFAULT_ORDER", "ORDER
            "SELECTIONS", "Resolution",
            "parse_resolution", "ParamSet", "table_ii_sets", "best_fit_sets", "best_fit_for",
            "saved_param_sets", "param_sets_of",
-           "Case", "Refused", "Snapshot", "BUILD_ERRORS", "MIN_RELEASE_CELLS", "load_experiments", "build_cases"]
+           "Case", "Refused", "Snapshot", "stopping_warnings", "BUILD_ERRORS", "MIN_RELEASE_CELLS", "load_experiments", "build_cases"]

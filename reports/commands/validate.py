@@ -105,6 +105,18 @@ def register(subparsers) -> None:
 
 
 # --------------------------------------------------------------------------- the command
+#: How many "will not stop" warnings validate prints before it counts the rest.
+NAMED_WARNINGS = 10
+
+
+def _warn_not_stopping(lines: list[str]) -> None:
+    for line in lines[:NAMED_WARNINGS]:
+        print(f"slumplab validate: warning: {line}", file=sys.stderr)
+    if len(lines) > NAMED_WARNINGS:
+        print(f"slumplab validate: warning: ... and {len(lines) - NAMED_WARNINGS} more "
+              "experiments where a set will not stop the mass", file=sys.stderr)
+
+
 def _stamp() -> str:
     return time.strftime("%Y%m%d-%H%M%S") + f"-{os.getpid()}"
 
@@ -112,7 +124,7 @@ def _stamp() -> str:
 def run(args) -> int:
     from slumplab.validation import tolerances as tolmod
     from slumplab.labdata.paramsets import load_saved_set
-    from slumplab.validation.cases import param_sets_of, parse_resolution
+    from slumplab.validation.cases import param_sets_of, parse_resolution, stopping_warnings
     from slumplab.validation.engine import EngineError
     from slumplab.validation.harness import TIERS, HarnessError, run_harness, write_results
     from slumplab.validation.units import UnitInputError, parse_time
@@ -163,6 +175,8 @@ def run(args) -> int:
             unknown = [e for e in experiments if e not in known]
             if unknown:
                 raise UsageError(f"--experiments: unknown {unknown}")
+        if params:
+            _warn_not_stopping(stopping_warnings(store, params, experiments))
     except (StoreError, TableError, OSError) as exc:
         raise UsageError(str(exc)) from None
     out_arg = args.out if args.out is not None else DEFAULT_OUT_ROOT / f"validate-{_stamp()}"

@@ -79,3 +79,128 @@ def test_a_damaged_set_is_refused(tmp_path):
     p.write_text(json.dumps({"v": 2}))
     with pytest.raises(SavedSetError, match="damaged"):
         load_saved_set(store, "sand")
+
+
+# ------------------------------------------------ saved sets checked like tables on load
+PROVENANCE = {
+    "name": "sand", "experiments": ["maeno2013-d100-M0.5-th10"], "solver_version": "0",
+    "resolution": {"name": "quick", "dx_m": 0.01}, "command": "slumplab calibrate",
+    "laws": {"coulomb": {
+        "set_id": "sand-coulomb", "parameters": {"delta": 29.25},
+        "ci95": {"delta": [29.0, 29.5]}, "ci95_kind": {"delta": "profile"},
+        "identifiable": {"delta": True}, "standard_error": {"delta": 0.1},
+        "objective": {"chi2": 1.0, "n_residuals": 10, "reduced_chi2": 0.1}}}}
+
+
+def _edit_table(old, new):
+    def edit(folder):
+        path = folder / "friction_sets.csv"
+        text = path.read_text(encoding="utf-8")
+        assert old in text
+        path.write_text(text.replace(old, new, 1), encoding="utf-8")
+    return edit
+
+
+def _edit_provenance(change):
+    def edit(folder):
+        path = folder / "provenance.json"
+        data = json.loads(path.read_text(encoding="utf-8"))
+        path.write_text(change(data), encoding="utf-8")
+    return edit
+
+
+def _law(**changes):
+    def change(data):
+        data["laws"]["coulomb"].update(changes)
+        return json.dumps(data)
+    return change
+
+
+def _duplicate_row(folder):
+    path = folder / "friction_sets.csv"
+    lines = path.read_text(encoding="utf-8").splitlines()
+    path.write_text("\n".join(lines + [lines[-1]]) + "\n", encoding="utf-8")
+
+
+#: (hand edit of a saved set, its manifest recomputed; fragment of the exit-2 message)
+SAVED_SET_CASES = [
+    (_edit_table("29.25", "-10"), "a friction angle must lie in (0, 90) degrees, got -10"),
+    (_edit_table("29.25", "95"), "a friction angle must lie in (0, 90) degrees, got 95"),
+    (_edit_table("29.25", ""), "missing value: a coulomb set needs delta"),
+    (_duplicate_row, "duplicate set id 'sand-coulomb'"),
+    (_edit_provenance(_law(parameters={"delta": "29.25"})),
+     "laws.coulomb.parameters must be an object of finite numbers"),
+    (_edit_provenance(_law(ci95={"delta": 3})), "laws.coulomb.ci95.delta must be a pair"),
+    (_edit_provenance(_law(objective=[])), "laws.coulomb.objective must be an object"),
+    (_edit_provenance(lambda d: json.dumps({**d, "experiments": "all"})),
+     "experiments must be a list of strings"),
+    (_edit_provenance(lambda d: '{"laws": ' + "[" * 5000 + "]" * 5000 + "}"),
+     "nested more than 16 deep"),
+    (_edit_provenance(lambda d: '{"laws": ' + "[" * 12 + "]" * 12 + "}"),
+     "laws must be an object"),
+    (_edit_provenance(_law(parameters={"delta": 41.05}, ci95={"delta": [41.0, 41.1]})),
+     "sand-coulomb: delta = 41.05 in provenance.json but 29.25 in friction_sets.csv"),
+]
+
+
+@pytest.mark.parametrize("edit,fragment", SAVED_SET_CASES,
+                         ids=[c[1][:40] for c in SAVED_SET_CASES])
+def test_a_hand_edited_saved_set_is_refused_on_load_with_exit_2(edit, fragment, tmp_path,
+                                                                monkeypatch, capsys):
+    from slumplab.labdata.storefiles import write_manifest
+    from slumplab.reports.cli import main
+    from slumplab.validation import harness
+
+    def _ran(*_a, **_k):
+        raise AssertionError("validate ran")
+
+    store = open_store(tmp_path / "store")
+    save_set(store, "sand", [COULOMB_ROW], PROVENANCE)
+    assert load_saved_set(store, "sand").provenance == PROVENANCE     # valid as saved
+    folder = tmp_path / "store" / "friction_sets" / "sand"
+    edit(folder)
+    write_manifest(folder)                 # the manifest recomputed: it cannot tell
+    monkeypatch.setattr(harness, "run_harness", _ran)
+    code = main(["validate", "--store", str(tmp_path / "store"), "--params", "sand",
+                 "--quiet", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert fragment in err and "Traceback" not in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_name_that_differs_only_by_case_is_refused(tmp_path, capsys):
+    from slumplab.reports.cli import main
+
+    store = open_store(tmp_path / "store")
+    save_set(store, "fs1", [COULOMB_ROW], {})
+    for name, force in (("FS1", False), ("Fs1", True)):
+        with pytest.raises(SavedSetError, match="'fs1' is already saved .* differs from it "
+                                                "only by case"):
+            save_set(store, name, [COULOMB_ROW], {}, force=force)
+    code = main(["calibrate", "--store", str(tmp_path / "store"), "--experiments", "x",
+                 "--save", "FS1", "--quiet"])
+    assert code == 2 and "differs from it only by case" in capsys.readouterr().err
+    assert saved_set_names(store) == ["fs1"]
+
+
+def test_a_set_that_cannot_stop_the_mass_is_named_in_a_warning(tmp_path, monkeypatch,
+                                                               capsys):
+    from slumplab.reports.cli import main
+    from slumplab.validation import harness
+
+    def _ran(*_a, **_k):
+        raise RuntimeError("stop here")
+
+    store = open_store(tmp_path / "store")
+    low = {**COULOMB_ROW, "delta": 5.0}
+    save_set(store, "slippery", [low], {})
+    monkeypatch.setattr(harness, "run_harness", _ran)
+    code = main(["validate", "--store", str(tmp_path / "store"), "--params", "slippery",
+                 "--experiments", "maeno2013-d100-M0.5-th10,maeno2013-d100-M0.5-th00",
+                 "--quiet", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 3                         # the stand-in harness: the warning came first
+    assert ("warning: parameter set sand-coulomb: friction at rest 5 deg does not exceed "
+            "the 10 deg slope of maeno2013-d100-M0.5-th10: the mass will not stop") in err
+    assert "th00" not in err.split("internal error")[0]        # 0 deg: it stops
