@@ -61,8 +61,10 @@ class Input:
 
 # --------------------------------------------------------------------------- TOML helpers
 
-def _load_toml(path: Path, label: str, max_bytes: int, problems: list[Problem]):
-    data = read_limited(path, min(max_bytes, TOML_MAX_BYTES), label, problems)
+def _load_toml(path: Path, label: str, max_bytes: int, problems: list[Problem],
+               base: Path | None = None):
+    data = read_limited(path, min(max_bytes, TOML_MAX_BYTES), label, problems, base=base,
+                        single_link=True)
     if data is None:
         return None, None
     text = decode_bytes(data, label, problems)
@@ -240,7 +242,8 @@ def _safe_input_file(path: Path, label: str, within: Path | None, problems) -> b
 def _parse_input(inp: Input, within: Path | None, max_bytes: int, problems) -> None:
     if not _safe_input_file(inp.path, inp.label, within, problems):
         return
-    data = read_limited(inp.path, max_bytes, inp.label, problems)
+    data = read_limited(inp.path, max_bytes, inp.label, problems, base=within,
+                        single_link=True)
     if data is None:
         return
     inp.data = data
@@ -347,7 +350,7 @@ def plan_folder(folder: Path, max_bytes: int, problems: list[Problem]) -> Plan:
     if why is not None:
         problems.append(Problem(label, None, None, why.replace("input file", METADATA)))
         return plan
-    doc, data = _load_toml(meta, label, max_bytes, problems)
+    doc, data = _load_toml(meta, label, max_bytes, problems, base=folder)
     if doc is None:
         return plan
     plan.raw.append((label, METADATA, data))

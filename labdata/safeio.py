@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import codecs
+import errno
 import os
 import re
 import stat
@@ -112,8 +113,37 @@ def has_control(text: str) -> bool:
     return _CONTROL.search(text) is not None
 
 
-def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Problem]) -> bytes | None:
+def _open_no_follow(path: Path, base: Path | None) -> int:
+    """Open ``path`` for reading without following a symbolic link anywhere from ``base``
+    (exclusive) down, or at ``path`` itself without ``base``: each folder is opened relative
+    to the one above it with ``O_NOFOLLOW``, so a link swapped in after a check is refused
+    at the open.  ``O_NONBLOCK``: a FIFO does not block the open.  Raises OSError (ELOOP
+    for a link, ENOTDIR for a link to a folder on the way)."""
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) \
+        | getattr(os, "O_CLOEXEC", 0)
+    if base is None or not hasattr(os, "O_DIRECTORY") or os.open not in os.supports_dir_fd:
+        return os.open(path, flags)
+    parts = Path(path).relative_to(base).parts
+    fd = os.open(base, os.O_RDONLY | os.O_DIRECTORY | getattr(os, "O_CLOEXEC", 0))
+    try:
+        for name in parts[:-1]:
+            nxt = os.open(name, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW
+                          | getattr(os, "O_CLOEXEC", 0), dir_fd=fd)
+            os.close(fd)
+            fd = nxt
+        return os.open(parts[-1], flags, dir_fd=fd)
+    finally:
+        os.close(fd)
+
+
+def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Problem], *,
+                 base: Path | None = None, single_link: bool = False) -> bytes | None:
     """Read a file of at most ``max_bytes`` bytes; record a problem if it is larger.
+
+    The file is opened without following symbolic links (none from ``base`` down, or none
+    at ``path`` without it) and every check is made on the opened descriptor
+    (:func:`os.fstat`), never on the path again, so nothing swapped in between a check and
+    the read is read.
 
     Parameters
     ----------
@@ -122,25 +152,58 @@ def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Probl
         Size limit [bytes].
     filename : str
     problems : list of Problem
+    base : pathlib.Path, optional
+        The folder ``path`` lies in (an ingested folder): no component below it may be a
+        link.
+    single_link : bool
+        Refuse a file with more than one hard link: a second name can make a file outside
+        the ingested folder look like one inside it (input tables and their metadata).
 
     Returns
     -------
     bytes or None
     """
     try:
-        if not path.is_file():
+        fd = _open_no_follow(Path(path), base)
+    except OSError as exc:
+        if exc.errno in (errno.ELOOP, errno.EMLINK):
+            why = "input file is a symbolic link (refused)"
+        elif exc.errno == errno.ENOTDIR and base is not None:
+            why = "a folder on its path is a symbolic link or not a folder (refused)"
+        elif exc.errno == errno.ENOENT:
+            why = "file not found"
+        else:
+            why = f"cannot read: {exc.strerror or exc}"
+        problems.append(Problem(filename, None, None, why))
+        return None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
             problems.append(Problem(filename, None, None, "not a regular file"))
             return None
-        size = path.stat().st_size
-        if size > max_bytes:
+        if single_link and st.st_nlink > 1:
             problems.append(Problem(filename, None, None,
-                                    f"file is {size} bytes, over the limit of {max_bytes} bytes"))
+                                    f"the file has {st.st_nlink} hard links (refused: copy it "
+                                    "into the folder instead of linking it)"))
             return None
-        with open(path, "rb") as fh:
-            data = fh.read(max_bytes + 1)
+        if st.st_size > max_bytes:
+            problems.append(Problem(filename, None, None,
+                                    f"file is {st.st_size} bytes, over the limit of "
+                                    f"{max_bytes} bytes"))
+            return None
+        chunks, left = [], max_bytes + 1
+        while left > 0:
+            chunk = os.read(fd, min(left, 1 << 20))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+        data = b"".join(chunks)
     except OSError as exc:
         problems.append(Problem(filename, None, None, f"cannot read: {exc.strerror or exc}"))
         return None
+    finally:
+        os.close(fd)
     if len(data) > max_bytes:  # grew while we looked
         problems.append(Problem(filename, None, None, f"file is over the limit of {max_bytes} bytes"))
         return None

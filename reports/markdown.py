@@ -2,8 +2,9 @@
 
 The same model as the HTML page, less its ``detail`` blocks; figures are named, not embedded
 (they are in the HTML page).  Cell text comes from
-:func:`~slumplab.reports.document.cell_text`; pipes and line breaks are escaped so a name
-from the input data cannot break a table.
+:func:`~slumplab.reports.document.cell_text`; every text is escaped
+(:func:`escape_markdown`), so a name from the input data can neither break a table nor
+become HTML, a link or an image.
 """
 
 from __future__ import annotations
@@ -12,8 +13,32 @@ from .blocks import Document, Figure, Paragraph, Section, Table, cell_text
 from .document import cost_study_section, stability_study_section
 
 
+#: Characters a Markdown renderer would take as markup that can run code or load
+#: something (raw HTML ``<img onerror=...>``, entities, ``[text](javascript:...)`` links
+#: and ``![](...)`` images), and what each is written as instead; with ``|`` (a table cell's
+#: end) and line breaks.  Every text of a report, the user's own (names, a saved set's
+#: command line) included, goes through :func:`escape_markdown`.
+_MD_ESCAPES = str.maketrans({"&": "&amp;", "<": "&lt;", ">": "&gt;", "[": "\\[",
+                             "]": "\\]", "|": "\\|", "\\": "\\\\", "\n": " ",
+                             "\r": " "})
+
+
+def escape_markdown(text: str) -> str:
+    """``text`` as inert Markdown: no raw HTML, no entity, link or image, one line.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+    """
+    return str(text).translate(_MD_ESCAPES)
+
+
 def _md(v) -> str:
-    return cell_text(v).replace("|", "\\|").replace("\n", " ").replace("\r", " ")
+    return escape_markdown(cell_text(v))
 
 
 def _block(b, level: int) -> list[str]:
@@ -61,4 +86,4 @@ def stability_study_markdown(study: dict, *, level: int = 2) -> str:
 
 
 __all__ = ["render_markdown", "render_sections", "cost_study_markdown",
-           "stability_study_markdown"]
+           "stability_study_markdown", "escape_markdown"]

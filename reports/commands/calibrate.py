@@ -344,6 +344,7 @@ def write_outputs(result: dict, out: Path, before_rename=None) -> None:
         A file could not be written.
     """
     from .. import figures_calibration as FC
+    from ..markdown import escape_markdown
 
     with staged_folder(out, "calibrate") as stage:
         figs = FC.write_figures(result, stage)
@@ -351,7 +352,8 @@ def write_outputs(result: dict, out: Path, before_rename=None) -> None:
             before_rename()
         (stage / "calibration.json").write_text(json.dumps(_clean(result), indent=1),
                                                 encoding="utf-8")
-        md = ["# Friction calibration", "", summary_text(result).replace("\n", "\n\n"), ""]
+        md = ["# Friction calibration", ""]
+        md += [escape_markdown(line) + "\n" for line in summary_text(result).split("\n")]
         for name in figs:
             md += [f"![{name}]({name})", ""]
         (stage / "report.md").write_text("\n".join(md), encoding="utf-8")

@@ -376,3 +376,54 @@ def test_a_long_number_is_refused_in_time_linear_in_its_length(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+
+
+# ------------------------------------------------------------------ links, without a race
+def _hard_linked_table(tmp):
+    src = make_experiment(tmp / "e", tables=PERIM_ONLY)
+    os.replace(src / "p.csv", tmp / "outside.csv")
+    os.link(tmp / "outside.csv", src / "p.csv")
+    return [str(src)]
+
+
+def _hard_linked_toml(tmp):
+    src = make_experiment(tmp / "e", tables=PERIM_ONLY)
+    os.link(src / "experiment.toml", tmp / "second-name.toml")
+    return [str(src)]
+
+
+@pytest.mark.parametrize("build", [_hard_linked_table, _hard_linked_toml],
+                         ids=["table", "experiment-toml"])
+def test_hard_links_are_refused(build, tmp_path, capsys):
+    store = tmp_path / "store"
+    code = main(["ingest", *build(tmp_path), "--store", str(store)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "the file has 2 hard links (refused" in err and "Traceback" not in err
+    assert not store.exists()
+
+
+@pytest.mark.parametrize("where", ["table", "experiment-toml"])
+def test_a_link_swapped_in_after_the_check_is_refused_at_the_open(where, tmp_path,
+                                                                  monkeypatch, capsys):
+    """The path check passes (a stand-in for a link swapped in just after it); the open
+    itself must refuse the link, and nothing outside the folder is read."""
+    import slumplab.labdata.metadata as metadata
+
+    (tmp_path / "secret").mkdir()
+    (tmp_path / "secret" / "p.csv").write_text(PERIMETER)
+    src = make_experiment(tmp_path / "e", tables=PERIM_ONLY)
+    name = "p.csv" if where == "table" else "experiment.toml"
+    real = tmp_path / "secret" / name
+    if where != "table":
+        os.replace(src / name, real)
+    else:
+        (src / name).unlink()
+    os.symlink(real, src / name)
+    monkeypatch.setattr(metadata, "link_problem", lambda *_a, **_k: None)
+    store = tmp_path / "store"
+    code = main(["ingest", str(src), "--store", str(store)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "symbolic link" in err and "(refused)" in err and "Traceback" not in err
+    assert not store.exists()

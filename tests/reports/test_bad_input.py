@@ -350,3 +350,25 @@ def test_validate_refuses_a_bad_study_file_before_any_run(text, fragment, tmp_pa
     assert got == 2, err
     assert fragment in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_user_text_in_report_md_is_inert():
+    """Class 16: a saved set's recorded command line (and any other text from the user)
+    comes out of report.md as text: no raw HTML, no link, no image, no table break."""
+    from pathlib import Path
+
+    from slumplab.labdata.paramsets import SavedSet, set_frame
+    from slumplab.reports.calibration_section import calibration_section
+    from slumplab.reports.markdown import render_sections
+
+    command = ('slumplab calibrate <img src=x onerror="alert(1)"> [click](javascript:alert(1)) '
+               '![p](http://example.invalid/x.png) a|b &lt;script&gt;')
+    frame = set_frame([{"set_id": "s-coulomb", "friction_model": "coulomb", "delta": 29.0}])
+    saved = SavedSet("s", frame, {"command": command, "experiments": ["<b>e</b>"]}, Path("."))
+    md = render_sections([calibration_section(saved, figures=False)])
+    assert "<img" not in md and "<b>" not in md and "&lt;script" not in md
+    import re
+    assert not re.search(r"(?<!\\)\]\(", md)        # no unescaped "](": no link, no image
+    assert "&lt;img src=x onerror=\"alert(1)\"&gt;" in md
+    assert "\\[click\\](javascript:alert(1))" in md and "a\\|b" in md
+    assert "&amp;lt;script&amp;gt;" in md

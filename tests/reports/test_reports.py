@@ -69,7 +69,9 @@ def test_markdown_summary_counts():
     assert "| validation | 1 | 1 | 0 | 1 | 0 | 2 | 1 |" in md   # pass fail inconclusive nm ny gated gfail
     assert "| reproduction | 0 | 0 | 0 | 0 | 1 | 0 | 0 |" in md
     assert "quick: dx = 10 mm" in md
-    assert "\\|" not in md and EVIL.replace("|", "") in md   # no pipe in EVIL: kept verbatim
+    # no pipe in EVIL to escape; its HTML comes out as text, never as markup
+    assert "\\|" not in md and "<script>" not in md
+    assert md.count('&lt;script&gt;alert("x")&lt;/script&gt;') >= 5
     assert "data:image" not in md and "Figure (in the HTML report)" in md
 
 
