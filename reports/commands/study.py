@@ -22,6 +22,7 @@ from pathlib import Path
 from slumplab.labdata.schema import echo
 
 from ..cli import UsageError
+from ..outdir import OutputFolderError, prepare_output, staged_folder
 from .options import INTEGER, parse_number
 
 
@@ -206,13 +207,14 @@ def run_cost(args) -> int:
         if not (0 < ref_dx < min(spacings)):
             raise UsageError("--reference must be finer than the finest spacing")
     tol = _tolerances(args.tolerance)
+    out = _prepare_out(args.out, "study cost")
     study = C.run_cost_study(cases, spacings=spacings, schemes=schemes, tolerances=tol,
                              effects=not args.no_effects, effect_rounds=args.effect_rounds,
                              threads=args.threads, progress=_progress(args),
                              reference_dx=ref_dx)
     d = _jsonable(study.as_dict())
-    if args.out:
-        _write_cost(Path(args.out), d)
+    if out is not None:
+        _staged(out, "study cost", lambda stage: _write_cost(stage, d))
     if args.json:
         print(json.dumps(d))
     else:
@@ -280,6 +282,26 @@ def _setting_text(s) -> str:
     return f"{s['scheme']} {s['dx_m'] * 1e3:g} mm ({s['wall_time_s']:.3g} s)"
 
 
+def _prepare_out(out, command: str) -> Path | None:
+    """``--out`` checked before the study runs (:func:`reports.outdir.prepare_output`)."""
+    if out is None:
+        return None
+    try:
+        return prepare_output(out, command)
+    except OutputFolderError as exc:
+        raise UsageError(f"--out: {exc}") from None
+
+
+def _staged(out: Path, command: str, write) -> None:
+    """Write the study's files into a staged folder renamed to ``out`` when complete, as
+    the other commands' outputs are (:func:`reports.outdir.staged_folder`)."""
+    try:
+        with staged_folder(out, command) as stage:
+            write(stage)
+    except (OutputFolderError, OSError) as exc:
+        raise UsageError(f"--out: {exc}") from None
+
+
 def _write_cost(out: Path, d: dict) -> None:
     from slumplab.validation.studies.cost import METRICS
 
@@ -317,20 +339,23 @@ def run_stability(args) -> int:
             raise UsageError("--random must be >= 0")
         overrides["n_random"] = args.random
     only = [c.strip() for c in args.cases.split(",") if c.strip()] if args.cases else None
+    out = _prepare_out(args.out, "study stability")
     study = S.run_stability_study("quick" if args.quick else "full", only=only,
                                   threads=args.threads, progress=_progress(args),
                                   order=args.order, **overrides)
     if only is not None and not study.rows:
         raise UsageError(f"--cases {args.cases!r} selects no case")
     d = _jsonable(study.as_dict())
-    if args.out:
+    if out is not None:
         from ..markdown import stability_study_markdown
 
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "stability.json").write_text(json.dumps(d, indent=1), encoding="utf-8")
-        _write_csv(out / "stability.csv", d["rows"])
-        (out / "stability.md").write_text(stability_study_markdown(d), encoding="utf-8")
+        def write(stage: Path) -> None:
+            (stage / "stability.json").write_text(json.dumps(d, indent=1), encoding="utf-8")
+            _write_csv(stage / "stability.csv", d["rows"])
+            (stage / "stability.md").write_text(stability_study_markdown(d),
+                                                encoding="utf-8")
+
+        _staged(out, "study stability", write)
     if args.json:
         print(json.dumps(d))
     else:

@@ -186,3 +186,42 @@ def test_validate_does_not_replace_a_folder_of_the_users_own_report(tmp_path, mo
         assert fragment in capsys.readouterr().err
     assert not calls                                   # refused before any run
     assert (mine / "report.md").read_text(encoding="utf-8") == "my own report"
+
+
+# -------------------------------------------------------------------------------- study
+class _FakeStudy:
+    rows = [{"case": "c", "status": "arrested", "min_depth_m": 0.0, "finite": True,
+             "mass_relative_error": 0.0, "wall_time_s": 0.1, "clean": True}]
+
+    def as_dict(self):
+        return {"rows": self.rows, "all_clean": True, "info": {}}
+
+
+def test_study_out_is_staged_and_replaces_only_its_own_output(tmp_path, monkeypatch, capsys):
+    import slumplab.validation.studies.stability as S
+
+    calls = []
+
+    def fake(*_a, **_k):
+        calls.append(1)
+        return _FakeStudy()
+
+    monkeypatch.setattr(S, "run_stability_study", fake)
+    out = tmp_path / "stab"
+    argv = ["study", "stability", "--quick", "--out", str(out)]
+    assert main(argv) == 0
+    assert json.loads((out / MARKER).read_text())["command"] == "study stability"
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        ["stability.json", "stability.csv", "stability.md", MARKER])
+    assert main(argv) == 0 and _siblings(out) == []        # its own output: replaced whole
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "stability.md").write_text("my notes", encoding="utf-8")
+    n = len(calls)
+    for arg, fragment in ((str(mine), "is not an earlier output of 'slumplab study "
+                                      "stability'"),
+                          ("", "--out: an empty folder name")):
+        assert main(["study", "stability", "--quick", "--out", arg]) == 2
+        assert fragment in capsys.readouterr().err
+    assert len(calls) == n                                 # refused before the study ran
+    assert (mine / "stability.md").read_text(encoding="utf-8") == "my notes"
