@@ -40,23 +40,37 @@ Dask reruns a task whose worker died on another worker, up to the scheduler's
 ``distributed.scheduler.allowed-failures`` (3 by default); after that the case is reported
 failed with Dask's message.  The solver is deterministic, so a scene gives bit-identical
 results on a pool worker, a Dask worker or in this process.
+
+Every step has a deadline: a TCP scheduler must accept the connection and send its
+handshake within :data:`SCHEDULER_TIMEOUT_S` (a port that accepts and never answers is an
+error, not a wait), a worker must join within :data:`WORKER_TIMEOUT_S`, and every worker
+must run the client's solver (:func:`solver_fingerprint`: the version and a hash of the
+solver's source; each task checks it again on its worker).  The address is checked even
+when the cache holds every run, and an empty address is an error.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import math
 import os
 import signal
+import socket
 import sys
 import threading
 import time
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # imported lazily below: a pool worker must start watching at once
     from .cache import RunCache, RunRecord
 
-#: Seconds to wait for a Dask scheduler to answer.
+#: Seconds to wait for a Dask scheduler to accept a connection and send its handshake,
+#: and for the client's connection to complete.
 SCHEDULER_TIMEOUT_S = 30
+#: Seconds to wait for the first worker to join the scheduler.
+WORKER_TIMEOUT_S = 60
 
 
 class EngineError(ValueError):
@@ -169,24 +183,160 @@ def worker_init() -> None:
     _one_thread()
 
 
-def _dask_simulate(scene) -> RunRecord:
+@functools.lru_cache(maxsize=1)
+def solver_fingerprint() -> str:
+    """The slumplab version and a SHA-256 of the solver's source files (``slumplab.model``,
+    its kernels included): two processes with the same fingerprint run the same solver."""
+    import slumplab.model as model
+
+    h = hashlib.sha256(getattr(model, "__version__", "").encode())
+    root = Path(model.__file__).parent
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0")
+        h.update(path.read_bytes())
+    return f"{getattr(model, '__version__', '?')}+{h.hexdigest()[:16]}"
+
+
+def _worker_solver() -> str:
+    """:func:`solver_fingerprint` as a worker computes it (sent by reference: the worker
+    runs its own copy of this module)."""
+    return solver_fingerprint()
+
+
+def _dask_simulate(scene, expected: str | None = None) -> RunRecord:
+    if expected is not None and solver_fingerprint() != expected:
+        raise RuntimeError(f"this worker runs solver {solver_fingerprint()}, the client "
+                           f"{expected}: refused")
     _one_thread()
     return simulate_scene(scene)
 
 
-# --------------------------------------------------------------------------- running
-def _run_dask(keys, scenes, scheduler, finish, progress) -> None:
+def scheduler_address(scheduler) -> str | None:
+    """A ``--scheduler`` value checked: None stays None; an empty or blank address is an
+    :class:`EngineError`."""
+    if scheduler is None:
+        return None
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise EngineError("--scheduler: an empty address (give tcp://HOST:PORT of a Dask "
+                          "scheduler, or leave the option out to run locally)")
+    return scheduler.strip()
+
+
+def _tcp_endpoint(address: str) -> tuple[str, int] | None:
+    """(host, port) of a ``tcp://host:port`` or ``host:port`` address, else None."""
+    rest = address[len("tcp://"):] if address.startswith("tcp://") else address
+    if "://" in rest:
+        return None
+    host, sep, port = rest.rpartition(":")
+    if not sep or not port.isdigit():
+        return None
+    return host.strip("[]") or "127.0.0.1", int(port)
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Connect to a TCP scheduler and wait for the first bytes of its handshake (a Dask
+    scheduler sends them as soon as it accepts): a port that accepts and never answers, or
+    nothing listening, is an :class:`EngineError` within ``timeout`` seconds."""
+    end = _tcp_endpoint(address)
+    if end is None:
+        return
     try:
-        from dask.distributed import Client, as_completed
+        sock = socket.create_connection(end, timeout=timeout)
+    except OSError as exc:
+        raise EngineError(f"cannot reach the Dask scheduler {address!r}: "
+                          f"{exc.strerror or exc}") from None
+    try:
+        sock.settimeout(timeout)
+        try:
+            first = sock.recv(1)
+        except socket.timeout:
+            raise EngineError(f"the Dask scheduler {address!r} accepted the connection but "
+                              f"sent no Dask handshake within {timeout:g} s (is it a Dask "
+                              "scheduler?)") from None
+        except OSError as exc:
+            raise EngineError(f"cannot reach the Dask scheduler {address!r}: "
+                              f"{exc.strerror or exc}") from None
+        if not first:
+            raise EngineError(f"the Dask scheduler {address!r} closed the connection "
+                              "without a handshake (is it a Dask scheduler?)")
+    finally:
+        sock.close()
+
+
+def _connect(address: str):
+    """A Dask client of ``address``, connected within :data:`SCHEDULER_TIMEOUT_S` (checked
+    by a probe first, and by a deadline on the connection itself)."""
+    try:
+        from dask.distributed import Client
     except ImportError:
         raise EngineError("--scheduler needs Dask: install the optional extra "
                           "(pip install 'slumplab[dask]')") from None
+    timeout = SCHEDULER_TIMEOUT_S
+    _probe_scheduler(address, timeout)
+    box: dict = {}
+
+    def connect():
+        try:
+            box["client"] = Client(address, timeout=timeout)
+        except Exception as exc:  # noqa: BLE001 - reported as the engine's error below
+            box["error"] = exc
+
+    t = threading.Thread(target=connect, daemon=True, name="slumplab-dask-connect")
+    t.start()
+    t.join(timeout + 5)
+    if t.is_alive():
+        raise EngineError(f"no answer from the Dask scheduler {address!r} within "
+                          f"{timeout:g} s")
+    if "error" in box:
+        exc = box["error"]
+        raise EngineError(f"cannot reach the Dask scheduler {address!r}: "
+                          f"{type(exc).__name__}: {exc}") from None
+    return box["client"]
+
+
+def _check_workers(client, address: str) -> None:
+    """At least one worker within :data:`WORKER_TIMEOUT_S`, and every worker running the
+    client's solver (:func:`solver_fingerprint`)."""
     try:
-        client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
-    except Exception as exc:
-        raise EngineError(f"cannot reach the Dask scheduler {scheduler!r}: {exc}") from None
+        client.wait_for_workers(1, timeout=WORKER_TIMEOUT_S)
+    except Exception:  # noqa: BLE001 - Dask's TimeoutError, or the scheduler gone
+        raise EngineError(f"no Dask worker joined the scheduler {address!r} within "
+                          f"{WORKER_TIMEOUT_S:g} s; start workers (dask worker {address}) "
+                          "or leave --scheduler out to run locally") from None
+    mine = solver_fingerprint()
     try:
-        futs = {client.submit(_dask_simulate, scenes[k], pure=False): k for k in keys}
+        theirs = client.run(_worker_solver)
+    except Exception as exc:  # noqa: BLE001 - e.g. a worker without slumplab
+        raise EngineError(f"cannot ask the Dask workers of {address!r} for their solver: "
+                          f"{type(exc).__name__}: {exc}") from None
+    other = {w: fp for w, fp in theirs.items() if fp != mine}
+    if other:
+        shown = ", ".join(f"{w} runs {fp}" for w, fp in sorted(other.items())[:5])
+        raise EngineError(f"Dask workers of {address!r} run another solver than this "
+                          f"client ({mine}): {shown}; install the same slumplab on every "
+                          "worker")
+
+
+def check_scheduler(scheduler: str) -> None:
+    """Connect to the scheduler, check its workers (:func:`_check_workers`) and close:
+    what a sweep does first, for a sweep that has nothing to run."""
+    client = _connect(scheduler)
+    try:
+        _check_workers(client, scheduler)
+    finally:
+        client.close()
+
+
+# --------------------------------------------------------------------------- running
+def _run_dask(keys, scenes, scheduler, finish, progress) -> None:
+    client = _connect(scheduler)            # also refuses a missing Dask, clearly
+    from dask.distributed import as_completed
+
+    try:
+        _check_workers(client, scheduler)
+        expected = solver_fingerprint()
+        futs = {client.submit(_dask_simulate, scenes[k], expected, pure=False): k
+                for k in keys}
         running = len(futs)
         for fut in as_completed(futs):
             running -= 1
@@ -291,6 +441,7 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
         One record for every job id.
     """
     from .cache import scene_key
+    scheduler = scheduler_address(scheduler)
     out: dict[str, RunRecord] = {}
     todo: dict[str, list[str]] = {}
     scenes = {}
@@ -316,7 +467,8 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
     keys = list(todo)
     n_jobs = (os.cpu_count() or 1) if n_jobs is None else max(1, int(n_jobs))
     if not keys:
-        pass
+        if scheduler:
+            check_scheduler(scheduler)      # a bad address is an error, cached or not
     elif scheduler:
         _run_dask(keys, scenes, scheduler, finish, progress)
     elif n_jobs == 1 or len(keys) == 1:
@@ -340,4 +492,5 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
 
 
 __all__ = ["EngineError", "Progress", "failed_record", "simulate_scene", "worker_init",
-           "run_scenes", "SCHEDULER_TIMEOUT_S"]
+           "run_scenes", "SCHEDULER_TIMEOUT_S", "WORKER_TIMEOUT_S", "solver_fingerprint",
+           "scheduler_address", "check_scheduler"]

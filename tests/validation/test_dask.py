@@ -132,3 +132,100 @@ def test_a_killed_worker_means_rerun_or_failed_never_missing(cluster, reference,
         assert len(failed) >= 1                        # the killed task was given up on
     else:
         assert not failed                              # the killed task was rerun elsewhere
+
+
+# --------------------------------------------------------------------- deadlines, refusals
+def _within(seconds, fn):
+    """fn() in a thread; its exception, or a hang caught after ``seconds`` (a bound that
+    only catches a hang, far above the deadline under test)."""
+    box = {}
+
+    def target():
+        try:
+            fn()
+        except BaseException as exc:  # noqa: BLE001
+            box["exc"] = exc
+
+    t = threading.Thread(target=target, daemon=True)
+    t.start()
+    t.join(seconds)
+    assert not t.is_alive(), "still waiting: no deadline"
+    return box.get("exc")
+
+
+def _one_scene():
+    return {"a": paper_scene(0.02, math.radians(10), Coulomb(math.radians(30)), dx=20e-3,
+                             nx=100, ny=60)}
+
+
+def test_a_port_that_accepts_and_never_answers_fails_within_the_timeout(monkeypatch):
+    import socket
+
+    monkeypatch.setattr(engine, "SCHEDULER_TIMEOUT_S", 2)
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    held = []
+    stop = threading.Event()
+
+    def accept():
+        server.settimeout(0.2)
+        while not stop.is_set():
+            try:
+                held.append(server.accept()[0])    # accepted, and never a byte back
+            except OSError:
+                pass
+
+    threading.Thread(target=accept, daemon=True).start()
+    try:
+        port = server.getsockname()[1]
+        exc = _within(60, lambda: engine.run_scenes(_one_scene(), RunCache(None),
+                                                    scheduler=f"tcp://127.0.0.1:{port}"))
+    finally:
+        stop.set()
+        for c in held:
+            c.close()
+        server.close()
+    assert isinstance(exc, engine.EngineError)
+    assert "accepted the connection but sent no Dask handshake within 2 s" in str(exc)
+
+
+def test_a_scheduler_without_workers_is_a_clear_error(monkeypatch):
+    monkeypatch.setattr(engine, "WORKER_TIMEOUT_S", 2)
+    with distributed.LocalCluster(n_workers=0, processes=True, dashboard_address=None,
+                                  silence_logs=40, host="127.0.0.1") as empty:
+        exc = _within(90, lambda: engine.run_scenes(_one_scene(), RunCache(None),
+                                                    scheduler=empty.scheduler_address))
+    assert isinstance(exc, engine.EngineError)
+    assert "no Dask worker joined the scheduler" in str(exc) and "within 2 s" in str(exc)
+
+
+def test_the_address_is_checked_when_every_run_is_cached(tmp_path):
+    import socket
+
+    cache = RunCache(tmp_path / "cache")
+    jobs = _one_scene()
+    engine.run_scenes(jobs, cache, n_jobs=1)                # now every run is cached
+    with socket.socket() as s:                             # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with pytest.raises(engine.EngineError, match="cannot reach the Dask scheduler"):
+        engine.run_scenes(jobs, cache, scheduler=f"tcp://127.0.0.1:{port}")
+
+
+@pytest.mark.parametrize("address", ["", "  "])
+def test_an_empty_scheduler_address_is_a_usage_error(address, tmp_path, capsys):
+    code = _validate(tmp_path / "out", "--scheduler", address)
+    err = capsys.readouterr().err
+    assert code == 2 and "--scheduler: an empty address" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_workers_with_another_solver_are_refused(cluster, monkeypatch):
+    # the client's fingerprint changed, the workers' (other processes) not: they differ
+    engine.solver_fingerprint.cache_clear()
+    monkeypatch.setattr(engine, "solver_fingerprint", lambda: "0.0.0+modified")
+    exc = _within(120, lambda: engine.run_scenes(_one_scene(), RunCache(None),
+                                                 scheduler=cluster.scheduler_address))
+    assert isinstance(exc, engine.EngineError)
+    assert "run another solver than this client (0.0.0+modified)" in str(exc)
