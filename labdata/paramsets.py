@@ -33,7 +33,7 @@ from .bundled import StoreError
 from .columns import quantity_series
 from .csvtable import format_table, parse_table, read_table
 from .rules import check_table
-from .safeio import atomic_write_bytes, decode_bytes, read_limited
+from .safeio import atomic_write_bytes, decode_bytes, depth_within, read_limited
 from .schema import (EXPERIMENT_ID, KINDS, TableError, echo, format_problems, name_problem,
                      shorten)
 from .storefiles import verify_manifest
@@ -165,7 +165,7 @@ def load_saved_set(store, name: str) -> SavedSet:
         except ValueError as exc:
             problems.append(f"{path}: not JSON ({echo(str(exc))})")
             prov = None
-        if prov is not None and not _depth_within(prov, MAX_PROVENANCE_DEPTH):
+        if prov is not None and not depth_within(prov, MAX_PROVENANCE_DEPTH):
             problems.append(f"{path}: nested more than {MAX_PROVENANCE_DEPTH} deep")
             prov = None
         if not isinstance(prov, dict):
@@ -183,18 +183,6 @@ MAX_PROVENANCE_DEPTH = 16
 #: How far a parameter in the provenance record may lie from the table's value [degree,
 #: or - for I0]: the table is written from the same numbers, so only a hand edit differs.
 PROVENANCE_TOLERANCE = 1e-6
-
-
-def _depth_within(obj, limit: int) -> bool:
-    """Whether parsed JSON nests no deeper than ``limit`` (walked without recursion)."""
-    stack = [(obj, 1)]
-    while stack:
-        o, d = stack.pop()
-        if isinstance(o, (dict, list)):
-            if d > limit:
-                return False
-            stack.extend((v, d + 1) for v in (o.values() if isinstance(o, dict) else o))
-    return True
 
 
 def _is_number(v) -> bool:

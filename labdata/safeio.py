@@ -210,6 +210,32 @@ def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Probl
     return data
 
 
+def depth_within(obj, limit: int) -> bool:
+    """Whether parsed JSON nests no deeper than ``limit`` arrays and objects.
+
+    Walked with a stack, not recursion, so any depth is answered.
+
+    Parameters
+    ----------
+    obj : object
+        What :func:`json.loads` returned.
+    limit : int
+        Deepest nesting accepted (1: one array or object, of plain values).
+
+    Returns
+    -------
+    bool
+    """
+    stack = [(obj, 1)]
+    while stack:
+        o, d = stack.pop()
+        if isinstance(o, (dict, list)):
+            if d > limit:
+                return False
+            stack.extend((v, d + 1) for v in (o.values() if isinstance(o, dict) else o))
+    return True
+
+
 def atomic_write_bytes(path, data: bytes, prefix: str = ".") -> None:
     """Write a file atomically: temporary file in the same folder, fsync, :func:`os.replace`.
 
@@ -252,5 +278,6 @@ def fsync_dir(path) -> None:
         os.close(fd)
 
 
-__all__ = ["link_problem", "decode_bytes", "has_control", "read_limited", "atomic_write_bytes",
+__all__ = ["link_problem", "decode_bytes", "has_control", "read_limited", "depth_within",
+           "atomic_write_bytes",
            "fsync_dir"]

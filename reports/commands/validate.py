@@ -20,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+from slumplab.labdata.safeio import depth_within
 from slumplab.labdata.schema import echo
 from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
@@ -266,19 +267,6 @@ STUDY_MAX_BYTES = 16 * 1024**2
 STUDY_MAX_DEPTH = 32
 
 
-def _depth_within(obj, limit: int) -> bool:
-    """Whether ``obj`` (parsed JSON) nests no deeper than ``limit``, walked without
-    recursion."""
-    stack = [(obj, 1)]
-    while stack:
-        o, d = stack.pop()
-        if isinstance(o, (dict, list)):
-            if d > limit:
-                return False
-            stack.extend((v, d + 1) for v in (o.values() if isinstance(o, dict) else o))
-    return True
-
-
 def _cost_parts(study: dict) -> None:
     """Build what the report draws from a cost study: its section and its figures."""
     from ..document import cost_study_section
@@ -311,7 +299,7 @@ def _studies(paths):
                              "deep") from None
         except (OSError, UnicodeDecodeError, ValueError) as exc:
             raise UsageError(f"--study {shown}: {echo(str(exc))}") from None
-        if not _depth_within(data, STUDY_MAX_DEPTH):
+        if not depth_within(data, STUDY_MAX_DEPTH):
             raise UsageError(f"--study {shown}: nested more than {STUDY_MAX_DEPTH} deep")
         if isinstance(data, dict) and "all_clean" in data:
             stability, build, what = data, stability_study_section, "stability"
