@@ -114,7 +114,8 @@ def _fmt(v, spec=".3g") -> str:
     return str(v)
 
 
-def _print_table(head, rows, out=sys.stdout) -> None:
+def _print_table(head, rows, out=None) -> None:
+    out = sys.stdout if out is None else out       # the stream of the call, not of import
     cells = [[_fmt(c) for c in r] for r in rows]
     widths = [max([len(h)] + [len(r[i]) for r in cells]) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)), file=out)
