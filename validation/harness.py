@@ -110,8 +110,8 @@ def run_harness(store, *, resolution: Resolution | str = "standard", tolerances=
     udef = _uncertainty_defaults(tol)
     tiers = tuple(t for t in TIERS if t in set(tiers))
     refused: list = []
-    cases = build_cases(store, resolution, selection, experiments, params, refused) \
-        if "validation" in tiers else []
+    cases = build_cases(store, resolution, selection, experiments, params,
+                        refused=refused) if "validation" in tiers else []
     gate_tiers, patterns, gate_inc = parse_gate(
         gate, [c.case_id for c in cases] + [_refused_case_id(r) for r in refused],
         [c.experiment_id for c in cases] + [r.experiment_id for r in refused])

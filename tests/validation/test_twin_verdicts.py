@@ -59,8 +59,10 @@ def _validate(monkeypatch, store, exp_id, picks, uncertainty, cache_dir):
     from the experiment's own ``build_cases`` list."""
     real = build_cases
 
-    def chosen(store_, resolution, selection="default", experiments=None, params=None):
-        return picks(real(store_, resolution, selection, experiments, params))
+    def chosen(store_, resolution, selection="default", experiments=None, params=None,
+               refused=None):
+        return picks(real(store_, resolution, selection, experiments, params,
+                          refused=refused))
 
     with monkeypatch.context() as m:
         m.setattr(harness, "build_cases", chosen)
