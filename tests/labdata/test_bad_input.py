@@ -362,7 +362,7 @@ def test_comb_perimeter_of_8000_vertices_checked_in_bounded_memory(cross, tmp_pa
 
 def test_a_long_number_is_refused_in_time_linear_in_its_length(tmp_path):
     """A cell of 100,000 digits and a stray character: the number pattern must not
-    backtrack (quadratic, minutes at this length).  The timeout only catches a hang."""
+    backtrack (quadratic in the length).  The timeout only catches a hang."""
     import subprocess
     import sys
 
