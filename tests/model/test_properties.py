@@ -58,10 +58,12 @@ def test_depth_non_negative_finite_and_mass_conserved(releases, friction, slope_
     assert (res.h >= 0.0).all()
     # closed budget: what is in the domain plus what left it is what was released
     budget = abs(res.mass_relative_error)
-    if res.volume_outflow == 0.0:
-        assert budget < 1e-12, f"mass not conserved: {budget:.3e}"
-    else:  # outflow is accounted for by the boundary fluxes
-        assert budget < 1e-12, f"mass budget with outflow off by {budget:.3e}"
+    assert budget < 1e-12, f"mass budget (inside + outflow - released) off by {budget:.3e}"
+    # what left the domain is a non-negative part of what was released
+    assert 0.0 <= res.volume_outflow <= res.volume_initial * (1.0 + 1e-12)
+    if res.volume_outflow == 0.0:  # nothing left: the domain alone holds the release
+        held = abs(res.volume_final - res.volume_initial) / res.volume_initial
+        assert held < 1e-12, f"volume in the domain changed by {held:.3e} without outflow"
 
 
 @SETTINGS

@@ -12,6 +12,7 @@ from slumplab.labdata.store import open_store
 from slumplab.reports.cli import main
 from slumplab.validation.cases import build_cases, parse_resolution
 from slumplab.validation.harness import make_row, parse_gate, run_harness, summarize
+from slumplab.validation.rows import HarnessError
 from slumplab.validation import tolerances as tolmod
 from slumplab.validation.units import UnitInputError
 
@@ -229,7 +230,7 @@ def test_not_measured_never_passes_and_summary_counts():
 
 
 def test_gate_and_resolution_errors(store_dir, tmp_path, capsys):
-    with pytest.raises(Exception):
+    with pytest.raises(HarnessError, match="verificaton"):
         parse_gate("verificaton", ["a/b"], ["a"])
     assert parse_gate("all", [], [])[0] == {"verification", "reproduction", "validation"}
     with pytest.raises(UnitInputError):
