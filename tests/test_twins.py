@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slumplab.twins import Twin, clean_measurements, fine_run, ingest_twin, write_folder
+from slumplab.twins import Twin, clean_measurements, fine_run, write_folder
 
 from slumplab.model import paper
 from slumplab.labdata.store import open_store
@@ -24,18 +24,9 @@ TWIN = Twin(exp_id="synthetic-twin-t1", dx=DX, sigma_xy=2e-3, sigma_depth=1e-3,
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("twin-cache")
-
-
-@pytest.fixture(scope="module")
-def stored(tmp_path_factory, cache):
-    work = tmp_path_factory.mktemp("twin-work")
-    store_dir = work / "store"
-    ingest_twin(TWIN, work / "in", store_dir, cache)
+def stored(twin_store):
     clean = replace(TWIN.noiseless(), exp_id="synthetic-twin-t1-clean")
-    ingest_twin(clean, work / "in", store_dir, cache)
-    return open_store(store_dir)
+    return open_store(twin_store(TWIN, clean))
 
 
 def test_twin_ingests_as_an_ordinary_experiment(stored):

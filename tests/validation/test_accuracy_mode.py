@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from slumplab.twins import Twin, ingest_twin
+from slumplab.twins import Twin
 
 from slumplab.labdata.store import open_store
 from slumplab.reports.cli import main
@@ -43,16 +43,15 @@ def worst_ratio(rows, k=2.0):
 
 
 @pytest.fixture(scope="module")
-def store(tmp_path_factory):
-    work = tmp_path_factory.mktemp("accuracy")
-    ingest_twin(TWIN, work / "in", work / "store", work / "cache")
-    return work
+def store(twin_store, cache):
+    return twin_store(TWIN), cache
 
 
 def run(store, **kw):
-    return run_harness(open_store(store / "store"), resolution="quick", tiers=("validation",),
+    store_dir, cache = store
+    return run_harness(open_store(store_dir), resolution="quick", tiers=("validation",),
                        experiments=[TWIN.exp_id], params=SET, quiet=True,
-                       cache_dir=store / "cache", n_jobs=1, **kw)
+                       cache_dir=cache, n_jobs=1, **kw)
 
 
 def test_refines_until_the_band_is_narrow_or_says_why_not(store):
@@ -84,16 +83,16 @@ def test_a_budget_too_small_for_the_next_round_stops_it(store):
     assert "budget" in acc["stopped"]
 
 
-def test_bad_accuracy_options_are_refused(store, capsys):
+def test_bad_accuracy_options_are_refused(store, tmp_path, capsys):
     with pytest.raises(HarnessError):
         run(store, accuracy=0.0)
     with pytest.raises(HarnessError):
         run(store, accuracy=0.3, uncertainty="none")
-    base = ["validate", "--store", str(store / "store"), "--tiers", "validation",
-            "--no-cache", "--quiet", "--out", str(store / "never")]
+    base = ["validate", "--store", str(store[0]), "--tiers", "validation",
+            "--no-cache", "--quiet", "--out", str(tmp_path / "never")]
     for extra, words in ((["--accuracy", "1.5"], "--accuracy"),
                          (["--budget", "10s"], "--budget applies to --accuracy"),
                          (["--accuracy", "0.3", "--budget", "10 kg"], "--budget")):
         assert main(base + extra) == 2
         assert words in capsys.readouterr().err
-    assert not (store / "never").exists()
+    assert not (tmp_path / "never").exists()

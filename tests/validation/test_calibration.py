@@ -40,22 +40,16 @@ def inside(ci, truth):
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("calib-cache")
-
-
-@pytest.fixture(scope="module")
-def store_dir(tmp_path_factory, cache):
-    work = tmp_path_factory.mktemp("calib")
-    for twin in (COULOMB, MUI):
-        ingest_twin(twin, work / "in", work / "store", cache)
+def store_dir(tmp_path_factory, twin_store, cache):
+    store = twin_store(COULOMB, MUI)
     # a copy whose pin table states an uncertainty of zero in its first row
+    work = tmp_path_factory.mktemp("calib-zero")
     zero = write_folder(replace(COULOMB, exp_id="synthetic-twin-zero-u"), work / "zero", cache)
     lines = (zero / "profile.csv").read_text().splitlines()
     lines[2] = ",".join(lines[2].split(",")[:-1] + ["0.0"])
     (zero / "profile.csv").write_text("\n".join(lines) + "\n")
-    assert main(["ingest", str(zero), "--store", str(work / "store")]) == 0
-    return work / "store"
+    assert main(["ingest", str(zero), "--store", str(store)]) == 0
+    return store
 
 
 def test_coulomb_recovered_inside_ci_through_the_cli(store_dir, cache, tmp_path, capsys):

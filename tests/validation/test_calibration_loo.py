@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from slumplab.twins import Twin, ingest_twin
+from slumplab.twins import Twin
 
 from slumplab.labdata.store import open_store
 from slumplab.reports.cli import main
@@ -35,16 +35,8 @@ DIFFERENT = [SAME[0], replace(BASE, exp_id="synthetic-twin-loo-c33-th15", slope=
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("loo-cache")
-
-
-@pytest.fixture(scope="module")
-def store_dir(tmp_path_factory, cache):
-    work = tmp_path_factory.mktemp("loo")
-    for twin in {t.exp_id: t for t in SAME + DIFFERENT}.values():
-        ingest_twin(twin, work / "in", work / "store", cache)
-    return work / "store"
+def store_dir(twin_store):
+    return twin_store(*SAME, *DIFFERENT)
 
 
 def loo(store_dir, cache, twins, *extra):

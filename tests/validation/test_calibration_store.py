@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from slumplab.twins import Twin, ingest_twin
+from slumplab.twins import Twin
 
 from slumplab import __version__
 from slumplab.labdata.paramsets import load_saved_set
@@ -30,15 +30,8 @@ def files(folder):
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("save-cache")
-
-
-@pytest.fixture(scope="module")
-def store_dir(tmp_path_factory, cache):
-    work = tmp_path_factory.mktemp("save")
-    ingest_twin(TWIN, work / "in", work / "store", cache)
-    return work / "store"
+def store_dir(twin_store):
+    return twin_store(TWIN)
 
 
 def calibrate(store_dir, cache, *extra):

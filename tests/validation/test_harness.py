@@ -72,16 +72,11 @@ def store_dir(tmp_path_factory):
     return synthetic_store(tmp_path_factory.mktemp("store") / "store")
 
 
-@pytest.fixture(scope="module")
-def cache_dir(tmp_path_factory):
-    return tmp_path_factory.mktemp("cache")
-
-
-def _validate(store_dir, cache_dir, out, *extra):
+def _validate(store_dir, cache, out, *extra):
     # the bare-error rule (--uncertainty none) unless a test asks for a mode
     mode = [] if "--uncertainty" in extra else ["--uncertainty", "none"]
     return main(["validate", "--store", str(store_dir), "--out", str(out), "--cache",
-                 str(cache_dir), "--resolution", "quick", "--jobs", "1", "--quiet",
+                 str(cache), "--resolution", "quick", "--jobs", "1", "--quiet",
                  "--tiers", "validation", "--experiments", EXP_ID, *mode, *extra])
 
 
@@ -101,9 +96,9 @@ def test_cases_ask_only_for_measured_outputs(store_dir):
     assert [c.params.set_id for c in bundled] == ["bestfit-th05"]   # no measurements: best fit only
 
 
-def test_matching_set_passes_far_set_fails(store_dir, cache_dir, tmp_path):
+def test_matching_set_passes_far_set_fails(store_dir, cache, tmp_path):
     out = tmp_path / "match"
-    rc = _validate(store_dir, cache_dir, out, "--gate", f"{EXP_ID}/{MATCHING_SET}")
+    rc = _validate(store_dir, cache, out, "--gate", f"{EXP_ID}/{MATCHING_SET}")
     rows = _rows(out)
     match = [r for r in rows if r["case_id"] == f"{EXP_ID}/{MATCHING_SET}"]
     assert {r["metric"] for r in match if r["verdict"] == "pass"} == {
@@ -117,7 +112,7 @@ def test_matching_set_passes_far_set_fails(store_dir, cache_dir, tmp_path):
     assert far["h_inf"]["verdict"] == "fail" and far["h_inf"]["predicted"] < far["h_inf"]["measured"]
     # the same run gated on the far-off set fails, and the JUnit XML says so
     out2 = tmp_path / "far"
-    assert _validate(store_dir, cache_dir, out2, "--gate", f"{EXP_ID}/{FAR_SET}") == 1
+    assert _validate(store_dir, cache, out2, "--gate", f"{EXP_ID}/{FAR_SET}") == 1
     tree = ET.parse(out2 / "junit.xml")
     cases = {(tc.get("classname"), tc.get("name").split(" ")[0]): tc for tc in tree.iter("testcase")}
     assert cases[(f"validation.{EXP_ID}/{FAR_SET}", "x_d")].find("failure") is not None
@@ -125,17 +120,17 @@ def test_matching_set_passes_far_set_fails(store_dir, cache_dir, tmp_path):
     assert ok.find("failure") is None and ok.find("skipped") is None
     assert cases[(f"validation.{EXP_ID}/{MATCHING_SET}", "front_rmse")].find("skipped") is not None
     # default gate (every validation comparison with measurements) fails: far-off sets fail
-    assert _validate(store_dir, cache_dir, tmp_path / "default") == 1
+    assert _validate(store_dir, cache, tmp_path / "default") == 1
     for name in ("results.csv", "results.json", "junit.xml", "report.html", "report.md"):
         assert (out2 / name).stat().st_size > 0
 
 
 @pytest.mark.slow
-def test_numerical_uncertainty_never_fails_the_generating_set(store_dir, cache_dir, tmp_path):
+def test_numerical_uncertainty_never_fails_the_generating_set(store_dir, cache, tmp_path):
     """With the grid study the matching set may turn inconclusive, never fail; every row with
     a prediction carries u_num, its observed order and a verdict reason."""
     out = tmp_path / "num"
-    rc = _validate(store_dir, cache_dir, out, "--uncertainty", "numerical", "--gate", "none")
+    rc = _validate(store_dir, cache, out, "--uncertainty", "numerical", "--gate", "none")
     assert rc == 0
     data = json.loads((out / "results.json").read_text())
     rows = data["rows"]
@@ -158,8 +153,8 @@ def test_numerical_uncertainty_never_fails_the_generating_set(store_dir, cache_d
     only_inc = sorted({r["case_id"] for r in inc} - fails)
     if only_inc:
         args = ("--uncertainty", "numerical", "--gate")
-        assert _validate(store_dir, cache_dir, tmp_path / "g0", *args, only_inc[0]) == 0
-        assert _validate(store_dir, cache_dir, tmp_path / "g1", *args,
+        assert _validate(store_dir, cache, tmp_path / "g0", *args, only_inc[0]) == 0
+        assert _validate(store_dir, cache, tmp_path / "g1", *args,
                          f"{only_inc[0]},inconclusive") == 1
 
 
