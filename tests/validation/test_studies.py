@@ -55,12 +55,29 @@ def test_fast_hard_cases_are_clean(quick_stability):
 
 
 def test_random_releases_are_drawn_reproducibly(quick_stability):
-    rnd = [r for r in quick_stability.rows if r["case"].startswith(("hypothesis-", "rng-"))]
-    assert [r["case"] for r in rnd] == ["hypothesis-00", "rng-00", "rng-01"]
+    rnd = [r for r in quick_stability.rows if r["case"].startswith(("edge-", "rng-"))]
+    assert [r["case"] for r in rnd] == ["edge-00", "rng-00", "rng-01"]
     again = S.random_specs(3, 10e-3, schemes=[("hllc", 1)])  # the quick preset's scheme
-    # derandomized hypothesis and a seeded generator: the same releases every time
+    # seeded generators: the same releases every time
     assert [S._describe(spec) for _, spec in again] == [r["why"] for r in rnd]
     assert len({r["why"] for r in rnd}) == 3
+    # the record names what drew them: numpy generators, no hypothesis
+    note = quick_stability.info["random_engine"]
+    assert note == ("1 edge-biased (end of range with probability 0.25) from "
+                    "numpy.random.default_rng([20130302, 1]); 2 uniform from "
+                    "numpy.random.default_rng(20130302)")
+    assert "hypothesis" not in note
+
+
+def test_edge_biased_draws_reach_the_ends_of_ranges():
+    specs = [sp for _, sp in S.random_specs(40, 10e-3, schemes=[("hllc", 1)], engine="edge")]
+    slopes = [sp["slope_deg"] for sp in specs]
+    assert all(0.0 <= s <= 40.0 for s in slopes)
+    assert 0.0 in slopes and 40.0 in slopes   # uniform draws would hit neither exactly
+    uniform = [sp["slope_deg"] for _, sp in S.random_specs(40, 10e-3, schemes=[("hllc", 1)],
+                                                          engine="uniform")]
+    assert 0.0 not in uniform and 40.0 not in uniform
+    assert len({S._describe(sp) for sp in specs}) == 40
 
 
 def test_cfl_above_the_limit_is_refused():

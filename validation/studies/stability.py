@@ -12,7 +12,7 @@ The cases (names as in the rows):
   0.5 m.  Both run to arrest with ``stop_on_outflow=False``: whatever reaches the plate's
   edge leaves and is counted in the budget.
 * ``near-friction-29deg``: theta = 29 deg, one degree below delta = 30 deg, M = 0.5 kg — a
-  long, slow runout (about 2.2 m, arrest after about 4.5 s).  It is given a *big plane*
+  long, slow runout, longer than the paper's 2 m plane.  It is given a *big plane*
   (4 m x 1.2 m) and t_max = 30 s and must arrest (not an outflow).
 * ``at-friction-30deg``, ``above-friction-35deg``: theta >= delta never stops; on the
   paper's plane with t_max = 3 s each must end "time_limit" or "outflow" (promptly: within
@@ -26,12 +26,12 @@ The cases (names as in the rows):
 * ``collide-four``, ``collide-slope``, ``collide-head-on``: several columns that run into
   each other (four on the flat; a tall one overtaking a small one down a 15 deg slope; two
   columns launched at each other at 1.5 m/s).
-* ``hypothesis-<k>``, ``rng-<k>``: random releases (1-3 cylinders, slope 0-40 deg, Coulomb
+* ``edge-<k>``, ``rng-<k>``: random releases (1-3 cylinders, slope 0-40 deg, Coulomb
   or mu(I), grains 10 um-5 mm, any scheme option, CFL 0.05-0.5, optional film) with a fixed
-  budget, half drawn by hypothesis (``@given`` with ``settings(database=None,
-  derandomize=True, phases=[generate])``: reproducible, no shrinking, no example database;
-  results are collected, not asserted inside; it favours the edges of the ranges) and half
-  by a seeded ``numpy.random.default_rng`` (independent uniform draws).
+  budget, all drawn by seeded ``numpy.random.Generator`` objects: half edge-biased (each
+  number is an end of its range with probability :data:`EDGE_PROBABILITY`, where hard cases
+  sit: the smallest radii, the flattest slopes, the lowest CFL), half independent uniform
+  draws.  The same seed gives the same releases.
 """
 
 from __future__ import annotations
@@ -55,6 +55,9 @@ _DELTA = math.radians(30.0)
 _MUI = (math.radians(24.0), math.radians(30.0))
 _R0 = paper.R0
 _H0_SMALL = 0.5 / (paper.BULK_DENSITY * math.pi * _R0 * _R0)  # M = 0.5 kg [m]
+
+#: Chance that an edge-biased draw returns an end of its range (half each end).
+EDGE_PROBABILITY = 0.25
 
 STOPPED = ("arrested",)
 NO_ARREST = ("time_limit", "outflow")
@@ -236,7 +239,7 @@ def run_case(case: HardCase) -> dict:
 
 # --------------------------------------------------------------------------- random releases
 def _random_spec(draw_float, draw_int, draw_choice, dx: float, schemes) -> dict:
-    """One random scene description from three drawing functions (hypothesis or numpy)."""
+    """One random scene description from three drawing functions (edge-biased or uniform)."""
     slope = draw_float(0.0, 40.0)
     law = draw_choice(("coulomb", "mui"))
     if law == "coulomb":
@@ -312,15 +315,43 @@ def random_rows(n: int, dx: float, *, schemes=None, t_max: float = 2.0,
     t_max : float
         Time limit of each run [s].
     engine : str
-        ``"hypothesis"``: a derandomized ``@given`` (no database, no shrinking), which
-        favours the edges of each range (smallest radii, flattest slopes, lowest CFL) and
-        repeats itself, so repeated specs are skipped; ``"numpy"``: independent uniform
-        draws from ``numpy.random.default_rng(seed)``; ``"both"`` (default): half of each.
-        Rows are named ``hypothesis-<k>`` and ``rng-<k>``.  Without hypothesis installed,
-        numpy draws them all.
+        ``"edge"``: edge-biased draws from ``numpy.random.default_rng([seed, 1])`` (each
+        number an end of its range with probability :data:`EDGE_PROBABILITY`), repeated specs
+        skipped; ``"uniform"``: independent uniform draws from
+        ``numpy.random.default_rng(seed)``; ``"both"`` (default): half of each.  Rows are
+        named ``edge-<k>`` and ``rng-<k>``.
+    seed : int
+        Seed of both generators.
     """
     return [_run_spec(name, spec, dx, t_max)
             for name, spec in random_specs(n, dx, schemes=schemes, engine=engine, seed=seed)]
+
+
+def _edge_drawers(rng: np.random.Generator):
+    """Drawing functions that return an end of the range with :data:`EDGE_PROBABILITY`."""
+    def draw_float(lo, hi):
+        u = rng.random()
+        if u < EDGE_PROBABILITY:
+            return float(lo if u < 0.5 * EDGE_PROBABILITY else hi)
+        return float(rng.uniform(lo, hi))
+
+    def draw_int(lo, hi):
+        u = rng.random()
+        if u < EDGE_PROBABILITY:
+            return int(lo if u < 0.5 * EDGE_PROBABILITY else hi)
+        return int(rng.integers(lo, hi + 1))
+
+    def draw_choice(opts):
+        return opts[int(rng.integers(len(opts)))]
+
+    return draw_float, draw_int, draw_choice
+
+
+def _uniform_drawers(rng: np.random.Generator):
+    """Drawing functions of independent uniform draws."""
+    return (lambda lo, hi: float(rng.uniform(lo, hi)),
+            lambda lo, hi: int(rng.integers(lo, hi + 1)),
+            lambda opts: opts[int(rng.integers(len(opts)))])
 
 
 def random_specs(n: int, dx: float, *, schemes=None, engine: str = "both",
@@ -329,39 +360,34 @@ def random_specs(n: int, dx: float, *, schemes=None, engine: str = "both",
     from .cost import scheme_options
 
     schemes = list(schemes or scheme_options())
-    n_hyp = {"hypothesis": n, "numpy": 0, "both": n // 2}[engine]
+    n_edge = {"edge": n, "uniform": 0, "both": n // 2}[engine]
     specs: list[tuple[str, dict]] = []
-    if n_hyp:
-        try:
-            from hypothesis import HealthCheck, Phase, given, settings
-            from hypothesis import strategies as st
-        except ImportError:  # pragma: no cover - hypothesis is a test dependency
-            n_hyp = 0
-    if n_hyp:
+    if n_edge:
+        drawers = _edge_drawers(np.random.default_rng([seed, 1]))
         drawn: list[dict] = []
-
-        @settings(max_examples=20 * n_hyp, database=None, derandomize=True, deadline=None,
-                  phases=[Phase.generate], suppress_health_check=list(HealthCheck))
-        @given(st.data())
-        def collect(data):
-            # always draw the whole spec (hypothesis requires the same draws for the same
-            # data); keep it only while the budget lasts and if it is new
-            spec = _random_spec(
-                lambda lo, hi: data.draw(st.floats(lo, hi, allow_nan=False)),
-                lambda lo, hi: data.draw(st.integers(lo, hi)),
-                lambda opts: data.draw(st.sampled_from(opts)), dx, schemes)
-            if len(drawn) < n_hyp and spec not in drawn:
+        for _ in range(20 * n_edge):  # a bounded number of tries to find distinct specs
+            if len(drawn) == n_edge:
+                break
+            spec = _random_spec(*drawers, dx, schemes)
+            if spec not in drawn:
                 drawn.append(spec)
-
-        collect()
-        specs += [(f"hypothesis-{k:02d}", sp) for k, sp in enumerate(drawn)]
-    rng = np.random.default_rng(seed)
+        specs += [(f"edge-{k:02d}", sp) for k, sp in enumerate(drawn)]
+    drawers = _uniform_drawers(np.random.default_rng(seed))
     for k in range(n - len(specs)):
-        specs.append((f"rng-{k:02d}", _random_spec(
-            lambda lo, hi: float(rng.uniform(lo, hi)),
-            lambda lo, hi: int(rng.integers(lo, hi + 1)),
-            lambda opts: opts[int(rng.integers(len(opts)))], dx, schemes)))
+        specs.append((f"rng-{k:02d}", _random_spec(*drawers, dx, schemes)))
     return specs
+
+
+def random_engine_note(n: int, seed: int = 20130302, engine: str = "both") -> str:
+    """What drew the random releases of :func:`random_specs`, for a study's record."""
+    n_edge = {"edge": n, "uniform": 0, "both": n // 2}[engine]
+    parts = []
+    if n_edge:
+        parts.append(f"{n_edge} edge-biased (end of range with probability "
+                     f"{EDGE_PROBABILITY:g}) from numpy.random.default_rng([{seed}, 1])")
+    if n - n_edge:
+        parts.append(f"{n - n_edge} uniform from numpy.random.default_rng({seed})")
+    return "; ".join(parts) or "none"
 
 
 # --------------------------------------------------------------------------- the study
@@ -450,13 +476,12 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
     study = StabilityStudy(rows=rows)
     study.info = {"preset": preset, **cfg, "mass_tolerance": MASS_TOL,
                   "numba_threads": threads or prev, "study_wall_s": time.perf_counter() - t0,
-                  "random_engine": "half hypothesis @given, settings(database=None, "
-                                   "derandomize=True, phases=[generate]), distinct specs; half "
-                                   "numpy.random.default_rng(20130302)",
+                  "random_engine": random_engine_note(
+                      cfg["n_random"] if (not only or "random" in only) else 0),
                   "schemes": [f"{s}-o{o}" for s, o in options]}
     return study
 
 
 __all__ = ["MASS_TOL", "HardCase", "hard_cases", "with_scheme", "check_result", "run_case",
-           "random_rows", "random_specs", "spec_scene", "StabilityStudy", "PRESETS", "SCHEME_SWEEP",
+           "random_rows", "random_specs", "random_engine_note", "EDGE_PROBABILITY", "spec_scene", "StabilityStudy", "PRESETS", "SCHEME_SWEEP",
            "run_stability_study"]
