@@ -46,7 +46,8 @@ from slumplab.validation.harness import run_scenes
 from slumplab.validation.metrics import default_edge_threshold, model_perimeter
 
 #: Fine grid of a twin [m] unless told otherwise.  1.25 mm is a 1600 x 960 grid on the
-#: paper's plane (several seconds a run); tests that need many twins pass a coarser dx.
+#: paper's plane (1.5 million cells, so a run is costly); tests that need many twins pass a
+#: coarser dx.
 FINE_DX = 1.25e-3
 
 SYNTHETIC_NOTE = ("SYNTHETIC TWIN, not a lab measurement: solver output with known friction "

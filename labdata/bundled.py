@@ -64,7 +64,8 @@ class Dataset:
 @functools.lru_cache(maxsize=None)
 def _release_rows(name: str) -> dict[str, pd.DataFrame]:
     """A package's ``releases`` rows by experiment id, split once: selecting rows of a
-    table of unit-aware columns costs milliseconds, and a sweep asks for each release often."""
+    table of unit-aware columns scans and copies every column, and a sweep asks for each
+    release often."""
     frame = _bundled_table(name, "releases")
     ids = frame["experiment_id"].to_numpy()
     return {e: frame.iloc[np.flatnonzero(ids == e)].reset_index(drop=True)

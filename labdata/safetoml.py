@@ -1,7 +1,7 @@
 """The one TOML reader of slumplab: bounded, so that a small hostile file cannot exhaust memory.
 
 :mod:`tomllib` is correct but not defensive: a dotted key of ``n`` parts costs it memory
-that grows like ``n**2`` (20,000 parts take 1.6 GB) and arrays or inline tables nested a
+that grows like ``n**2`` (docs/performance.md, "Bounded TOML reading") and arrays or inline tables nested a
 thousand deep end in a :class:`RecursionError`.  :func:`load_toml` therefore first scans the
 text cheaply, in one pass (strings and comments skipped, then counts and one regular
 expression), and refuses, before :mod:`tomllib` sees it, a file that is

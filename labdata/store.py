@@ -79,8 +79,8 @@ _LOCKS: dict[tuple[int, str], filelock.FileLock] = {}
 @functools.lru_cache(maxsize=None)
 def _packages_table(datasets: tuple[Dataset, ...], kind: str) -> pd.DataFrame:
     """One table kind of the packages, in storage units, with a ``dataset`` column (built
-    once per set of packages: the packages are read-only and the conversion costs
-    milliseconds per call)."""
+    once per set of packages: the packages are read-only, and converting every column to
+    storage units on each call would repeat the same work)."""
     parts = [(d.name, _to_canonical(d.table(kind))) for d in datasets if d.has(kind)]
     if not parts:
         return pd.DataFrame({c: [] for c in KINDS[kind].required})

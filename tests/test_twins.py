@@ -16,8 +16,8 @@ from slumplab.labdata.store import open_store
 from slumplab.validation.metrics import default_edge_threshold, field_metrics, lab_metrics
 from slumplab.validation.units import measurements_si, row_uncertainties_si
 
-# 2.5 mm (800 x 480, the paper's grid): a 1.25 mm twin takes several seconds a run, too
-# long for four runs in the default suite; the generator's default stays 1.25 mm.
+# 2.5 mm (800 x 480, the paper's grid): a 1.25 mm twin has four times the cells and more
+# steps, too costly for four runs in the default suite; the generator's default stays 1.25 mm.
 DX = 2.5e-3
 TWIN = Twin(exp_id="synthetic-twin-t1", dx=DX, sigma_xy=2e-3, sigma_depth=1e-3,
             sigma_front=5e-3, seed=7)

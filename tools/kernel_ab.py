@@ -12,7 +12,8 @@ few per cent visible at all: the old kernels are also timed twice (``old`` and
 It also says, per scene, whether the two trees' final states (h, hu, hv) are the same bits.
 
 REV's kernels must take the run loop's arguments as this tree's solver passes them, and
-``max_speed`` its window (true from 4d4dad4 on).  REV's variant of a scene is chosen by its rule of
+``max_speed`` its window (true of every revision whose initial state is built on the
+cells the releases can reach).  REV's variant of a scene is chosen by its rule of
 0.2.0: friction law (``FRICTIONLESS`` where REV has it), any shape factor other than 1,
 scheme and order.
 """

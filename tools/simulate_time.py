@@ -9,7 +9,7 @@ it runs against any installed revision of the 0.2 series: install the revision t
 case runs twice to warm up (compile or load the kernels), then ``N`` times; the medians of
 the whole call, of the loop and of their difference per run are printed in milliseconds.
 ``slumplab bench --json`` reports the same split as ``solver_loop_s`` and ``outside_loop_s``
-from revision df302bc on.
+in every revision whose bench output has those keys.
 """
 
 from __future__ import annotations

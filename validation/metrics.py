@@ -272,7 +272,7 @@ def default_edge_threshold(grain_diameter: float) -> float:
     of it, so a contour at one grain diameter (0.1 mm for the paper's beads) moves down
     slope by about a cell per halving of the grid, at either order, and never converges
     on the grids the suite can run.  The 1 mm contour of the second-order scheme converges
-    (to within about 1 % between 2.5 and 0.625 mm) and is the outermost contour the paper
+    (docs/performance.md, "The deposit edge") and is the outermost contour the paper
     itself draws for its model deposits (Fig. 16, contour interval 1 mm).  For the paper's
     100 um beads it is 10 grains, for the 400 um beads 2.5 grains: a layer a lab observer
     sees as deposit.  The thinner film beyond it is where the depth-averaged model, which

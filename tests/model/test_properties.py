@@ -2,7 +2,7 @@
 
 Random releases: one to three columns of random radii and heights, random slopes below the
 friction angle, both friction laws.  Grids are small (40 x 40 cells of 1 cm) so that each
-example runs in milliseconds once the kernels are compiled.
+example is cheap once the kernels are compiled.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ from slumplab.model import Coulomb, Frictionless, MuI, paper_scene
 from slumplab.reports.cli import main
 from slumplab.reports.commands import bench
 
-COARSE = dict(dx=0.02, nx=100, ny=60)  # the paper's plane in 2 cm cells: milliseconds a run
+COARSE = dict(dx=0.02, nx=100, ny=60)  # the paper's plane in 2 cm cells: cheap runs
 
 
 def test_bench_json_keeps_its_keys(monkeypatch, capsys):

@@ -16,7 +16,7 @@ from slumplab.reports.cli import main
 
 #: The marker an output folder holds (written literally: the tests run on older code too).
 MARKER = ".slumplab-output.json"
-#: a coarse grid (2 m x 1.2 m in 20 mm cells): a run takes milliseconds
+#: a coarse grid (2 m x 1.2 m in 20 mm cells), so that runs are cheap
 GRID = ["--dx", "20mm", "--nx", "100", "--ny", "60"]
 
 

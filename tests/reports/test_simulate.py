@@ -13,7 +13,7 @@ from slumplab.reports.outdir import MARKER
 
 xr = pytest.importorskip("xarray")
 
-#: a coarse grid on the paper's plane (2 m x 1.2 m in 20 mm cells): a run takes milliseconds
+#: a coarse grid on the paper's plane (2 m x 1.2 m in 20 mm cells), so that runs are cheap
 GRID = ["--dx", "20mm", "--nx", "100", "--ny", "60"]
 
 

@@ -225,7 +225,7 @@ def timed_run(scene: Scene, *, min_total: float = 0.3, max_repeat: int = 5):
     (SimulationResult, float, int)
         The result, the smallest loop wall time [s] and the number of runs.  Runs are
         repeated until they add up to ``min_total`` seconds (at most ``max_repeat``), so the
-        millisecond runs of coarse grids are not dominated by noise from a shared machine.
+        short runs of coarse grids are not dominated by noise from a shared machine.
     """
     res = simulate(scene)
     walls = [res.wall_time]

@@ -16,7 +16,8 @@ reconstructed depth (:func:`validation.metrics.field_metrics`):
 definition; every validation case of ``slumplab validate --uncertainty numerical|full``
 carries it (``edge_study`` in results.json), and ``python -m slumplab.validation.studies.edges
 [--order N] DX ...`` prints x_d of the paper's release under each definition at each cell
-size.  What converges, measured on fine ladders: see :data:`FINDING`.
+size.  What converges on fine ladders: see :data:`FINDING` (its figures are in
+docs/performance.md, "The deposit edge").
 """
 
 from __future__ import annotations
@@ -118,21 +119,11 @@ def edge_study(recs, dx: float, grain_diameter: float, h0: float = math.nan, *,
 
 
 FINDING = """\
-x_d under each edge definition, on ladders of 10, 5, 2.5, 1.25 and 0.625 mm (1.25 mm the
-finest from 1.5 kg up), eight releases of 0.5-2.5 kg at theta = 0-15 deg, Coulomb and
-mu(I) (tools/converged_refs.py, tools/refs_table.py; figures in docs/performance.md):
+x_d under each edge definition, on ladders of fine grids of eight releases of both laws
+(tools/converged_refs.py, tools/refs_table.py; the figures, with their commands, are in
+docs/performance.md, "The deposit edge").
 
-=============  =====================================  =====================================
-edge           order 1: change over the last halving  order 2: change over the last halving
-=============  =====================================  =====================================
-one grain      3.0-6.9 %, diverging or p < 0.3         0.0-5.7 %, p = 0.5-1.6 (small releases)
-three grains   2.2-5.5 %, p = 0.1-0.8                  0.0-0.9 %, monotone
-1 mm           0.1-5.3 %, p = 1.1-3.7                  0.1-0.5 %, monotone in all eight
-h0/100         0.5-7.9 %                               0.2-2.2 %, two of eight diverging
-volume 99 %    2.0-6.8 %, p < 0.4                      1.5-5.2 %, p = 0.35-0.9
-=============  =====================================  =====================================
-
-The one-grain and the 99 %-volume edges keep moving down slope by 2-7 % per halving at
+The one-grain and the 99 %-volume edges keep moving down slope with every halving at
 either order: the model's deposit ends in a film that thins without limit (nothing in the
 Coulomb or mu(I) law stops a layer a few grains thick), and every finer grid resolves more
 of it.  At order 2 the 1 mm edge converges in every case, so it is the default; the
