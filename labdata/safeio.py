@@ -147,21 +147,45 @@ def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Probl
     return data
 
 
-def atomic_write_bytes(path, data: bytes, prefix: str = ".") -> None:
+def current_umask() -> int:
+    """The process's file-mode creation mask (read from ``/proc`` where it is, so that no
+    other thread sees a changed mask; else set and restored at once)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o077)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write_bytes(path, data: bytes, prefix: str = ".", *, shared: bool = False) -> None:
     """Write a file atomically: temporary file in the same folder, fsync, :func:`os.replace`.
+
+    A reader sees the old file or the whole new one, never part of it; a writer killed on
+    the way leaves at most a temporary file (``<prefix><name>.<random>.tmp``) beside it.
 
     Parameters
     ----------
     path : str or os.PathLike
     data : bytes
     prefix : str
-        Start of the temporary file's name (``<prefix><name>.<random>.tmp``), so a caller
-        can recognise and clean up temporaries left by a killed writer.
+        Start of the temporary file's name, so a caller can recognise and clean up
+        temporaries left by a killed writer.
+    shared : bool
+        False (default): the file is readable by its owner only (mode 0600, as
+        :func:`tempfile.mkstemp` makes it), for store files.  True: the mode a plain
+        ``open(path, "w")`` gives (0666 less the umask), for outputs others may read.
     """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f"{prefix}{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
+            if shared and hasattr(os, "fchmod"):
+                os.fchmod(fh.fileno(), 0o666 & ~current_umask())
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
@@ -173,6 +197,12 @@ def atomic_write_bytes(path, data: bytes, prefix: str = ".") -> None:
             pass
         raise
     fsync_dir(path.parent)
+
+
+def atomic_write_text(path, text: str, prefix: str = ".", *, shared: bool = False,
+                      encoding: str = "utf-8") -> None:
+    """:func:`atomic_write_bytes` of ``text`` encoded with ``encoding`` (newlines as given)."""
+    atomic_write_bytes(path, text.encode(encoding), prefix, shared=shared)
 
 
 def fsync_dir(path) -> None:
@@ -190,4 +220,4 @@ def fsync_dir(path) -> None:
 
 
 __all__ = ["link_problem", "decode_bytes", "has_control", "read_limited", "atomic_write_bytes",
-           "fsync_dir"]
+           "atomic_write_text", "current_umask", "fsync_dir"]

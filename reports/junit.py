@@ -14,11 +14,11 @@ carries the gate in force as a ``<property>``.
 from __future__ import annotations
 
 import math
-import os
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from slumplab.labdata.safeio import atomic_write_bytes
 from slumplab.validation.rows import DEFAULT_GATE, TIERS, Gate, gate_fails
 
 _XML_BAD = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
@@ -100,9 +100,8 @@ def write_junit(rows, path, gate: str = DEFAULT_GATE) -> Path:
     path = Path(path)
     tree = junit_tree(rows, gate=gate)
     ET.indent(tree)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tree.write(tmp, encoding="utf-8", xml_declaration=True)
-    os.replace(tmp, path)
+    atomic_write_bytes(path, ET.tostring(tree.getroot(), encoding="utf-8",
+                                         xml_declaration=True), shared=True)
     return path
 
 

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from slumplab._version import software_versions
+from slumplab.labdata.safeio import atomic_write_text
 
 from .cases import Resolution
 from .rows import COLUMNS, DEFAULT_GATE, gate_fails, verdict_summary
@@ -94,18 +95,16 @@ def write_results(result: HarnessResult, out: Path) -> dict:
     """Write ``results.csv`` and ``results.json`` into ``out``; returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
     csv_path, json_path = out / "results.csv", out / "results.json"
-    tmp = csv_path.with_name(".results.csv.tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for r in result.rows:
-            d = r.as_dict()
-            w.writerow(["" if d[c] is None else (repr(d[c]) if isinstance(d[c], float) else d[c])
-                        for c in COLUMNS])
-    os.replace(tmp, csv_path)
-    tmp = json_path.with_name(".results.json.tmp")
-    tmp.write_text(json.dumps(result.to_json(), indent=1, ensure_ascii=False), encoding="utf-8")
-    os.replace(tmp, json_path)
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    w.writerow(COLUMNS)
+    for r in result.rows:
+        d = r.as_dict()
+        w.writerow(["" if d[c] is None else (repr(d[c]) if isinstance(d[c], float) else d[c])
+                    for c in COLUMNS])
+    atomic_write_text(csv_path, buf.getvalue(), shared=True)
+    atomic_write_text(json_path, json.dumps(result.to_json(), indent=1, ensure_ascii=False),
+                      shared=True)
     return {"csv": csv_path, "json": json_path}
 
 
