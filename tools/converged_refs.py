@@ -81,12 +81,12 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", default=",".join(DEFAULT_CASES))
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args(argv)
-    import numba
 
     from slumplab.model import simulate
+    from slumplab.model.threads import set_numba_threads
     from slumplab.validation.cases import Resolution
 
-    numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
+    set_numba_threads(args.threads)
     os.makedirs(args.out, exist_ok=True)
     cases = case_lookup([c.strip() for c in args.cases.split(",") if c.strip()])
     orders = [int(o) for o in args.orders.split(",")]

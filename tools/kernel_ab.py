@@ -39,6 +39,7 @@ import slumplab.model.scene as scene_mod
 from slumplab.model import simulate, solver
 from slumplab.model.kernels import stepper as ks
 from slumplab.model.scene import Coulomb, Frictionless
+from slumplab.model.threads import set_numba_threads
 from slumplab.reports.commands.bench import bench_cases, wet_scene
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -82,7 +83,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", default=None, help="comma-separated subset of the cases")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    numba.set_num_threads(args.threads)
+    set_numba_threads(args.threads)
     old = old_kernels(args.rev)
     scenes = cases()
     if args.cases:

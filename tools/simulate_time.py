@@ -23,6 +23,7 @@ import time
 import numba
 
 from slumplab.model import simulate
+from slumplab.model.threads import set_numba_threads
 from slumplab.reports.commands.bench import bench_cases
 
 
@@ -31,7 +32,7 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args(argv)
-    numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
+    set_numba_threads(args.threads)
     out = {}
     for name, scene in bench_cases().items():
         simulate(scene)

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slumplab.model import paper
+from slumplab.model.threads import numba_threads
 
 from slumplab.validation.cache import RunCache
 from slumplab.validation.cases import Case, ParamSet, Resolution
@@ -165,15 +166,9 @@ def param_set(law: str, theta, i0: float = paper.I0) -> ParamSet:
 
 def single_threaded(fn, *args, **kwargs):
     """Call ``fn`` with numba on one thread (one run at a time is the calibration's unit of
-    work; on a shared machine a second thread slows a 10 mm run several times over)."""
-    import numba
-
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
+    work; a second thread on a coarse grid only competes for a shared core)."""
+    with numba_threads(1):
         return fn(*args, **kwargs)
-    finally:
-        numba.set_num_threads(n)
 
 
 class Objective:

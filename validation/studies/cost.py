@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slumplab.model import compile_kernels, simulate
+from slumplab.model.threads import numba_threads
 
 from .. import numerics
 from ..numerics import fit_power, three_grid_order
@@ -168,16 +169,9 @@ def run_cost_study(cases=None, *, spacings=GRID_SPACINGS[:-1], schemes=None, tol
     -------
     CostStudy
     """
-    import numba
-
-    previous_threads = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    try:
+    with numba_threads(threads):
         return _run_cost_study(cases, spacings, schemes, tolerances, effects, effect_rounds,
                                progress, reference_dx)
-    finally:
-        numba.set_num_threads(previous_threads)
 
 
 def _run_cost_study(cases, spacings, schemes, tolerances, effects, effect_rounds, progress,

@@ -58,6 +58,8 @@ import time
 
 import numpy as np
 
+from slumplab.model.threads import numba_threads
+
 #: Final time of the peer workload [s].
 PEER_T_FINAL = 0.2
 
@@ -294,15 +296,9 @@ def compare(t_final: float = PEER_T_FINAL, threads: int = 2, repeat: int = 1, **
     (``ratio`` against the fastest, ``ratio_matched``), the depth differences against both
     (against the windowed answer; the full-grid one is reported too), and the metadata.
     """
-    import numba
-
     pyclaw_ver = pyclaw_version()  # fails early, before any timing, when clawpack is missing
-    threads_before = numba.get_num_threads()
-    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    try:
+    with numba_threads(threads):
         return _compare(t_final, repeat, pyclaw_ver, grid)
-    finally:
-        numba.set_num_threads(threads_before)
 
 
 def _compare(t_final: float, repeat: int, pyclaw_ver: str, grid: dict) -> dict:
@@ -319,12 +315,8 @@ def _compare(t_final: float, repeat: int, pyclaw_ver: str, grid: dict) -> dict:
     win = _median_run(lambda: run_slumplab(windowed_scene), repeat)
     # the active window on one thread as well: its small per-step work makes the
     # threaded run sensitive to a core being busy elsewhere (reported, not the ratio)
-    n_threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
+    with numba_threads(1):
         win1 = _median_run(lambda: run_slumplab(windowed_scene), repeat)
-    finally:
-        numba.set_num_threads(n_threads)
     peer = _median_run(lambda: run_pyclaw(windowed_scene, **PYCLAW_CONFIGS["fastest"]), repeat)
     matched = _median_run(lambda: run_pyclaw(windowed_scene, **PYCLAW_CONFIGS["matched"]), repeat)
 

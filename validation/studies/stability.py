@@ -44,6 +44,7 @@ import numpy as np
 
 from slumplab.model import paper
 from slumplab.model import Coulomb, Cylinder, MuI, Scene, compile_kernels, simulate
+from slumplab.model.threads import numba_threads
 
 #: Closed-budget tolerance on the relative volume error (round-off: 1e-12).
 MASS_TOL = 1e-12
@@ -436,18 +437,13 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
     **overrides
         ``dx``, ``n_random``, ``random_dx``, ``random_t_max``, ``all_schemes``.
     """
-    import numba
-
     from .cost import scheme_options
 
     cfg = dict(PRESETS[preset])
     cfg.update(overrides)
     say = progress or (lambda s: None)
-    prev = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     t0 = time.perf_counter()
-    try:
+    with numba_threads(threads) as n_threads:
         options = scheme_options() if cfg["all_schemes"] else [("hllc", order or 1)]
         if order is not None:
             options = [(s, o) for s, o in options if o == order]
@@ -471,11 +467,9 @@ def run_stability_study(preset: str = "full", *, only=None, threads: int | None 
                 say(f"{row['case']:32s} {row['status']:10s} "
                     f"{'clean' if row['clean'] else 'NOT CLEAN'}  {row['wall_time_s']:7.2f} s  "
                     f"{row['why']} {row.get('problems', '')}")
-    finally:
-        numba.set_num_threads(prev)
     study = StabilityStudy(rows=rows)
     study.info = {"preset": preset, **cfg, "mass_tolerance": MASS_TOL,
-                  "numba_threads": threads or prev, "study_wall_s": time.perf_counter() - t0,
+                  "numba_threads": n_threads, "study_wall_s": time.perf_counter() - t0,
                   "random_engine": random_engine_note(
                       cfg["n_random"] if (not only or "random" in only) else 0),
                   "schemes": [f"{s}-o{o}" for s, o in options]}
