@@ -17,11 +17,11 @@ import pint
 
 from slumplab.model import paper
 from slumplab.labdata.safetoml import TOMLError, load_toml
-from slumplab.labdata.units import parse_quantity
 from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, Scene, cylinder_height,
                             paper_scene)
 from slumplab.model.scene import MAX_DEPTH, MEMORY_LIMIT_BYTES, ORDERS
 
+from .units import parse_quantity_of
 from .units import si as _si
 
 #: The paper's defaults (Section II and III), as the user would write them.
@@ -45,15 +45,13 @@ PAPER_DEFAULTS = {
     "order": 1,
 }
 
-#: option -> (dimensionality pint checks, SI unit, an example unit for hints)
+#: option -> (SI unit, whose kind the value must have; an example unit for hints)
 _QUANTITIES = {
-    "r0": ("[length]", "m", "cm"), "h0": ("[length]", "m", "cm"),
-    "dx": ("[length]", "m", "mm"), "grain": ("[length]", "m", "um"),
-    "edge": ("[length]", "m", "mm"), "release_x": ("[length]", "m", "m"),
-    "mass": ("[mass]", "kg", "kg"), "bulk_density": ("[mass] / [length] ** 3", "kg/m^3", "g/cm^3"),
-    "slope": ("radian", "rad", "deg"), "delta": ("radian", "rad", "deg"),
-    "delta_s": ("radian", "rad", "deg"), "delta_2": ("radian", "rad", "deg"),
-    "t_max": ("[time]", "s", "s"), "max_memory": ("byte", "B", "GiB"),
+    "r0": ("m", "cm"), "h0": ("m", "cm"), "dx": ("m", "mm"), "grain": ("m", "um"),
+    "edge": ("m", "mm"), "release_x": ("m", "m"), "mass": ("kg", "kg"),
+    "bulk_density": ("kg/m^3", "g/cm^3"), "slope": ("rad", "deg"), "delta": ("rad", "deg"),
+    "delta_s": ("rad", "deg"), "delta_2": ("rad", "deg"), "t_max": ("s", "s"),
+    "max_memory": ("B", "GiB"),
 }
 #: options that are bare numbers (integers for the grid)
 _NUMBERS = {"nx": True, "ny": True, "cfl": False, "i0": False, "order": True}
@@ -97,47 +95,32 @@ def quantity(name: str, value, *, cli: bool = True) -> pint.Quantity:
         If the unit is missing (the message suggests one of the right dimension) or of the
         wrong dimensionality, or the value is not a string or quantity at all.
     """
-    want, _, example = _QUANTITIES[name]
+    unit, example = _QUANTITIES[name]
     opt = flag(name, cli)
-    if isinstance(value, pint.Quantity):
-        q = value
-    else:
+    if not isinstance(value, pint.Quantity):
         bare = _bare_number(value)
         if bare is not None:
             raise SceneInputError(f"{opt}: no unit in {bare!r} (write e.g. '{bare} {example}')")
         if not isinstance(value, str):
             raise SceneInputError(f"{opt}: expected a quantity with its unit such as "
                                   f"'1 {example}', got {type(value).__name__} {value!r}"[:200])
-        try:
-            q = parse_quantity(value)
-        except (ValueError, pint.PintError) as exc:
-            raise SceneInputError(f"{opt}: {exc}") from None
-    if want == "radian":
-        if not q.is_compatible_with("rad") or q.unitless:
-            raise SceneInputError(f"{opt}: {value!r} is not an angle (write e.g. '10 deg')")
-    elif want == "byte":
-        if not q.is_compatible_with("byte") or q.unitless:
-            raise SceneInputError(f"{opt}: {value!r} is not an amount of memory (write e.g. "
-                                  "'16 GiB')")
-    elif not q.check(want):
-        raise SceneInputError(f"{opt}: {value!r} has units of {q.units:~}, expected {want} "
-                              f"(e.g. '1 {example}')")
-    return q
+    return parse_quantity_of(value, unit, example=f"1 {example}", name=opt,
+                             error=SceneInputError)
 
 
 def si(name: str, value, *, cli: bool = True) -> float:
     """The SI magnitude of an option (parsed and checked by :func:`quantity`), finite."""
-    v = _si(quantity(name, value, cli=cli), _QUANTITIES[name][1])
+    v = _si(quantity(name, value, cli=cli), _QUANTITIES[name][0])
     if not math.isfinite(v):
         raise SceneInputError(f"{flag(name, cli)}: {value!r} is not finite in SI units "
-                              f"({_QUANTITIES[name][1]})")
+                              f"({_QUANTITIES[name][0]})")
     return v
 
 
 def _positive(name: str, value, *, cli: bool, upper: float | None = None) -> float:
     v = si(name, value, cli=cli)
     if not v > 0 or (upper is not None and v > upper):
-        rng = f"positive and at most {upper:g} {_QUANTITIES[name][1]}" if upper else "positive"
+        rng = f"positive and at most {upper:g} {_QUANTITIES[name][0]}" if upper else "positive"
         raise SceneInputError(f"{flag(name, cli)} must be {rng}, got {value!r}")
     return v
 

@@ -22,6 +22,80 @@ class UnitInputError(ValueError):
     """A quantity with a missing or wrong unit (e.g. ``--resolution 5`` or ``"5 kg"``)."""
 
 
+# --------------------------------------------------------------------------- parsing
+
+#: Angle units: pint counts them dimensionless, like ratios and amounts of memory, so an
+#: angle is told from a ratio by its unit.
+ANGLE_UNITS = frozenset({"degree", "radian", "arcminute", "arcsecond", "turn"})
+
+#: How a message names the quantity of each SI unit, and an example of it.
+_KINDS = {"m": ("a length", "5 mm"), "s": ("a time", "120 s"), "kg": ("a mass", "0.5 kg"),
+          "rad": ("an angle", "10 deg"), "B": ("an amount of memory", "16 GiB"),
+          "kg/m^3": ("a density", "1.4 g/cm^3")}
+
+
+def _kind(unit) -> str:
+    """``"angle"``, ``"memory"`` or ``"ratio"`` for a dimensionless unit."""
+    name = str(unit)
+    if name in ANGLE_UNITS:
+        return "angle"
+    if name.endswith(("byte", "bit")):
+        return "memory"
+    return "ratio"
+
+
+def has_dimension(q: pint.Quantity, unit: str) -> bool:
+    """Whether ``q`` is a quantity of ``unit``'s kind: the same dimension, and among
+    dimensionless units the same family (an angle, an amount of memory or a ratio)."""
+    want = ureg.Unit(unit)
+    if not q.is_compatible_with(want):
+        return False
+    return not want.dimensionless or _kind(q.units) == _kind(want)
+
+
+def parse_quantity_of(text, unit: str | None = None, *, example: str | None = None,
+                      name: str = "", error: type[ValueError] | None = None) -> pint.Quantity:
+    """Parse a quantity from user input and check its kind: the one wrapper of
+    :func:`slumplab.labdata.units.parse_quantity` for the validation and reports layers.
+
+    Parameters
+    ----------
+    text : str or pint.Quantity
+        ``"5 mm"``, ``"10 deg"``, ...; a Quantity (from the notebook API) is only checked.
+    unit : str, optional
+        An SI unit whose kind the value must have (``"m"``, ``"s"``, ``"kg"``, ``"rad"``,
+        ``"B"``, ``"kg/m^3"``); None accepts any unit.
+    example : str, optional
+        What a message suggests instead (default one for ``unit``).
+    name : str
+        The option or key the value came from; messages start with ``"<name>: "``.
+    error : type, optional
+        The exception to raise (default :class:`UnitInputError`).
+
+    Returns
+    -------
+    pint.Quantity
+
+    Raises
+    ------
+    UnitInputError (or ``error``)
+        No number, no unit, a non-finite value, or a unit of another kind.
+    """
+    error = error or UnitInputError
+    prefix = f"{name}: " if name else ""
+    if isinstance(text, pint.Quantity):
+        q = text
+    else:
+        try:
+            q = parse_quantity(text)
+        except (ValueError, pint.PintError) as exc:
+            raise error(f"{prefix}{exc}") from None
+    if unit is not None and not has_dimension(q, unit):
+        what, default = _KINDS.get(unit, (f"in units of {unit}", f"1 {unit}"))
+        raise error(f"{prefix}{text!r} is not {what} (write e.g. '{example or default}')")
+    return q
+
+
 # --------------------------------------------------------------------------- scalars
 
 def si(q, unit: str) -> float:
@@ -42,17 +116,11 @@ def si(q, unit: str) -> float:
     return float(q.m_as(unit))
 
 
-def _parse_positive(text: str, unit: str, what: str, example: str) -> float:
-    """A positive, finite quantity of ``unit``'s dimension from user input, in ``unit``."""
-    try:
-        q = parse_quantity(text)
-    except ValueError as exc:
-        raise UnitInputError(str(exc)) from None
-    if q.dimensionality != ureg(unit).dimensionality:
-        raise UnitInputError(f"{text!r} is not {what} (give e.g. '{example}')")
-    value = float(q.m_as(unit))
+def _parse_positive(text: str, unit: str) -> float:
+    """A positive, finite quantity of ``unit``'s kind from user input, in ``unit``."""
+    value = float(parse_quantity_of(text, unit).m_as(unit))
     if not (value > 0 and math.isfinite(value)):
-        raise UnitInputError(f"{text!r}: {what} must be positive")
+        raise UnitInputError(f"{text!r}: {_KINDS[unit][0]} must be positive")
     return value
 
 
@@ -64,7 +132,7 @@ def parse_length(text: str) -> float:
     UnitInputError
         When the text is not a number with a length unit, or not positive.
     """
-    return _parse_positive(text, "m", "a length", "5 mm")
+    return _parse_positive(text, "m")
 
 
 def parse_time(text: str) -> float:
@@ -75,18 +143,12 @@ def parse_time(text: str) -> float:
     UnitInputError
         When the text is not a number with a time unit, or not positive.
     """
-    return _parse_positive(text, "s", "a time", "120 s")
+    return _parse_positive(text, "s")
 
 
 def parse_angle(text: str) -> float:
     """Parse an angle such as ``"12.5 deg"`` from a configuration file [rad]."""
-    try:
-        q = parse_quantity(text)
-    except ValueError as exc:
-        raise UnitInputError(str(exc)) from None
-    if q.dimensionality or not str(q.units) in ("degree", "radian"):
-        raise UnitInputError(f"{text!r} is not an angle in degree or radian")
-    return float(q.m_as("rad"))
+    return float(parse_quantity_of(text, "rad").m_as("rad"))
 
 
 # --------------------------------------------------------------------------- releases
@@ -335,24 +397,22 @@ def claims_si(frame: pd.DataFrame) -> list[dict]:
     return out
 
 
-__all__ = ["UnitInputError", "si", "parse_length", "parse_time", "parse_angle", "ReleaseSI", "release_si",
+__all__ = ["UnitInputError", "ANGLE_UNITS", "has_dimension", "parse_quantity_of", "si", "parse_length", "parse_time", "parse_angle", "ReleaseSI", "release_si",
            "perimeter_si", "profile_si", "front_si", "measurements_si", "friction_rows_si",
            "measurement_uncertainties_si", "stated_input_uncertainties",
            "claims_si"]
 
 
-def _bare_or_quantity(value, dimension, example: str):
-    """(float, None) for a dimensionless entry, (None, Quantity) otherwise (config files)."""
-    if dimension is None:
+def _bare_or_si(value, unit: str | None, example: str) -> float:
+    """A configuration file's entry as a float: a bare number where ``unit`` is None, else a
+    quantity of ``unit``'s kind (:func:`parse_quantity_of`) in ``unit``."""
+    if unit is None:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise UnitInputError(f"expected a bare number, got {value!r}")
-        return float(value), None
+        return float(value)
     if not isinstance(value, str):
         raise UnitInputError(f"expected a quantity with its unit such as '{example}', got {value!r}")
-    try:
-        return None, parse_quantity(value)
-    except ValueError as exc:
-        raise UnitInputError(str(exc)) from None
+    return float(parse_quantity_of(value, unit, example=example).m_as(unit))
 
 
 def parse_tolerance_value(value, dimension: str | None) -> float:
@@ -370,20 +430,15 @@ def parse_tolerance_value(value, dimension: str | None) -> float:
     float
         [m], [s] or [-].
     """
-    v, q = _bare_or_quantity(value, dimension, "3 cm")
-    if q is None:
-        return v
-    unit = {"length": "m", "time": "s"}[dimension]
-    if q.dimensionality != ureg.Unit(unit).dimensionality:
-        raise UnitInputError(f"{value!r} is not a {dimension}")
-    return float(q.m_as(unit))
+    unit = None if dimension is None else {"length": "m", "time": "s"}[dimension]
+    return _bare_or_si(value, unit, "3 cm")
 
 
 __all__ += ["parse_tolerance_value", "ROW_UNCERTAINTY_COLUMNS", "row_uncertainties_si",
             "column_matches"]
 
 
-_UNC_SI = {"mass": "kg", "length": "m", "density": "kg / m**3", "angle": "rad"}
+_UNC_SI = {"mass": "kg", "length": "m", "density": "kg/m^3", "angle": "rad"}
 
 
 def parse_uncertainty_value(value, dimension: str | None) -> float:
@@ -400,15 +455,8 @@ def parse_uncertainty_value(value, dimension: str | None) -> float:
     float
         [kg], [m], [kg m^-3], [rad] or [-]; never negative.
     """
-    v, q = _bare_or_quantity(value, dimension, "1 g")
-    if q is not None:
-        unit = _UNC_SI[dimension]
-        if dimension == "angle":
-            if q.dimensionality or str(q.units) not in ("degree", "radian"):
-                raise UnitInputError(f"{value!r} is not an angle in degree or radian")
-        elif q.dimensionality != ureg.Unit(unit).dimensionality:
-            raise UnitInputError(f"{value!r} is not a {dimension}")
-        v = float(q.m_as(unit))
+    unit = None if dimension is None else _UNC_SI[dimension]
+    v = _bare_or_si(value, unit, "1 g" if unit is None else _KINDS[unit][1])
     if not (v >= 0 and math.isfinite(v)):
         raise UnitInputError(f"{value!r}: an uncertainty must be finite and not negative")
     return v

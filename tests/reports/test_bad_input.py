@@ -55,8 +55,12 @@ CASES = [
     ("simulate --mass 2", "--mass: no unit in '2' (write e.g. '2 kg')", 2),
     ("simulate --r0 5", "--r0: no unit in '5' (write e.g. '5 cm')", 2),
     ("simulate --t-max 3", "write e.g. '3 s'", 2),
-    ("simulate --edge 5kg", "--edge: '5kg' has units of kg, expected [length]", 2),
+    ("simulate --edge 5kg", "--edge: '5kg' is not a length (write e.g. '1 mm')", 2),
     ("simulate --slope 2cm", "--slope: '2cm' is not an angle", 2),
+    # pint counts angles, ratios and bytes all dimensionless: the unit tells them apart
+    ("simulate --slope 5GiB", "--slope: '5GiB' is not an angle (write e.g. '1 deg')", 2),
+    ("simulate --slope 20percent", "--slope: '20percent' is not an angle", 2),
+    ("simulate --max-memory 10deg", "--max-memory: '10deg' is not an amount of memory", 2),
     ("simulate --mass 5 parsec", "parsec: cannot read", 2),
     ("simulate --mass 0.5furlongs_per_fortnight", "--mass:", 2),
     # numbers in ASCII digits only: int() and float() would take other scripts' digits and
