@@ -90,6 +90,7 @@ import numpy as np
 
 from slumplab import model
 from slumplab.labdata.tables import atomic_write_bytes
+from slumplab.model.sources import MODEL_DIR, source_digest
 
 #: Environment variable naming the run cache folder (see :func:`default_cache_dir`).
 ENV_VAR = "SLUMPLAB_CACHE"
@@ -145,17 +146,9 @@ def default_key_file() -> Path:
     return Path(platformdirs.user_config_dir("slumplab", appauthor=False)) / "cache-key"
 
 
-def _model_source_digest() -> str:
-    """SHA-256 of the solver's Python sources, so an edit without a version bump is a miss."""
-    h = hashlib.sha256()
-    root = Path(model.__file__).parent
-    for p in sorted(root.rglob("*.py")):
-        h.update(p.relative_to(root).as_posix().encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()
-
-
-_SOURCE_DIGEST = _model_source_digest()
+#: Digest of every source file of the model package, so an edit without a version bump is
+#: a miss (:func:`slumplab.model.sources.source_digest`).
+_SOURCE_DIGEST = source_digest(MODEL_DIR)
 
 
 def scene_key(scene) -> str:

@@ -5,16 +5,15 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 
 from slumplab._version import software_versions
 from slumplab.labdata.safeio import atomic_write_text
 
 from .cases import Resolution
+from .jsonready import json_ready
 from .rows import COLUMNS, DEFAULT_GATE, gate_fails, verdict_summary
 
 
@@ -68,27 +67,13 @@ class HarnessResult:
             "store": self.store, "cache": self.cache, "timing": self.timing,
             "uncertainty": self.uncertainty, "versions": dict(self.versions),
             "rows": [r.as_dict() for r in self.rows],
-            "cases": _jsonable(self.cases),
-            "reproduction_points": _jsonable(self.reproduction_points),
-            "scaling_fits": _jsonable(self.scaling_fits),
+            "cases": json_ready(self.cases),
+            "reproduction_points": json_ready(self.reproduction_points),
+            "scaling_fits": json_ready(self.scaling_fits),
             "claims": self.claims,
-            "edge_summary": _jsonable(self.edge_summary),
-            "error_matrix": _jsonable(self.error_matrix),
+            "edge_summary": json_ready(self.edge_summary),
+            "error_matrix": json_ready(self.error_matrix),
         }
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
 
 
 def write_results(result: HarnessResult, out: Path) -> dict:

@@ -22,7 +22,7 @@ from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, Scene, cylind
 from slumplab.model.scene import MAX_DEPTH, MEMORY_LIMIT_BYTES, ORDERS
 
 from .units import parse_quantity_of
-from .units import si as _si
+from .units import si
 
 #: The paper's defaults (Section II and III), as the user would write them.
 PAPER_DEFAULTS = {
@@ -108,9 +108,9 @@ def quantity(name: str, value, *, cli: bool = True) -> pint.Quantity:
                              error=SceneInputError)
 
 
-def si(name: str, value, *, cli: bool = True) -> float:
+def option_si(name: str, value, *, cli: bool = True) -> float:
     """The SI magnitude of an option (parsed and checked by :func:`quantity`), finite."""
-    v = _si(quantity(name, value, cli=cli), _QUANTITIES[name][0])
+    v = si(quantity(name, value, cli=cli), _QUANTITIES[name][0])
     if not math.isfinite(v):
         raise SceneInputError(f"{flag(name, cli)}: {value!r} is not finite in SI units "
                               f"({_QUANTITIES[name][0]})")
@@ -118,7 +118,7 @@ def si(name: str, value, *, cli: bool = True) -> float:
 
 
 def _positive(name: str, value, *, cli: bool, upper: float | None = None) -> float:
-    v = si(name, value, cli=cli)
+    v = option_si(name, value, cli=cli)
     if not v > 0 or (upper is not None and v > upper):
         rng = f"positive and at most {upper:g} {_QUANTITIES[name][0]}" if upper else "positive"
         raise SceneInputError(f"{flag(name, cli)} must be {rng}, got {value!r}")
@@ -139,7 +139,7 @@ def _number(name: str, value, *, cli: bool) -> float | int:
 
 
 def _angle(name: str, value, *, cli: bool) -> float:
-    v = si(name, value, cli=cli)
+    v = option_si(name, value, cli=cli)
     if not 0 <= v < math.pi / 2:
         raise SceneInputError(f"{flag(name, cli)} must lie in [0, 90) deg, got {value!r}")
     return v
@@ -263,7 +263,7 @@ class SceneRequest:
         if nx < 3 or ny < 1:
             raise SceneInputError(f"{flag('nx', cli)} must be at least 3 and {flag('ny', cli)} "
                                   f"at least 1, got {nx} and {ny}")
-        release_x = si("release_x", o["release_x"], cli=cli)
+        release_x = option_si("release_x", o["release_x"], cli=cli)
         if not 0 < release_x < nx * dx:
             raise SceneInputError(
                 f"{flag('release_x', cli)} {o['release_x']!r} puts the release outside the "

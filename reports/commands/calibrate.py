@@ -20,6 +20,7 @@ from pathlib import Path
 from slumplab.labdata.schema import echo
 from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
+from slumplab.validation.jsonready import json_ready
 
 from ..cli import UsageError
 from ..outdir import OutputFolderError, prepare_output, staged_folder
@@ -225,17 +226,12 @@ def run(args) -> int:
                     if result.get("saved") else "")
             raise UsageError(f"--out: {exc}{kept}") from None
     if args.json:
-        print(json.dumps(_clean(result), indent=1))
+        print(json.dumps(json_ready(result), indent=1))
     else:
         print(summary_text(result))
         if out is not None:
             print(f"results in {args.out}")
     return 0
-
-
-def _clean(obj):
-    from slumplab.validation.calibration.save import json_ready
-    return json_ready(obj)
 
 
 def _num(v) -> str:
@@ -324,7 +320,7 @@ def write_outputs(result: dict, out: Path) -> None:
     from .. import figures_calibration as FC
 
     with staged_folder(out, "calibrate") as stage:
-        (stage / "calibration.json").write_text(json.dumps(_clean(result), indent=1),
+        (stage / "calibration.json").write_text(json.dumps(json_ready(result), indent=1),
                                                 encoding="utf-8")
         figs = FC.write_figures(result, stage)
         md = ["# Friction calibration", "", summary_text(result).replace("\n", "\n\n"), ""]

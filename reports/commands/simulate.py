@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from slumplab.reports.cli import UsageError
+from slumplab.validation.jsonready import json_ready
 
 from ..outdir import OutputFolderError, prepare_output, staged_folder
 from .options import INTEGER, REAL
@@ -120,25 +121,10 @@ def run(args) -> int:
         except (OutputFolderError, OSError) as exc:
             raise UsageError(f"--out: {exc}") from None
     if args.json:
-        print(json.dumps(_finite(summary), default=_json_default))
+        print(json.dumps(json_ready(summary)))
     else:
         _print(result, summary)
     return 0 if result.status != "failed" else 1
-
-
-def _finite(obj):
-    """NaN and infinities as null (JSON has no NaN)."""
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def _json_default(obj):
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    raise TypeError(obj)
 
 
 def _fmt(v, unit="", scale=1.0, digits=4):
@@ -171,7 +157,7 @@ def _save(result, summary: dict, out: Path) -> None:
     reads the file without the HDF5 libraries that the netCDF4 / h5netcdf backends need.
     """
     ds = result.to_xarray()
-    ds.attrs["summary"] = json.dumps(_finite(summary), default=_json_default)
+    ds.attrs["summary"] = json.dumps(json_ready(summary))
     ds.attrs["edge_threshold_m"] = float(summary.get("edge_threshold_m", math.nan))
     ds.to_netcdf(out / "deposit.nc", engine="scipy", format="NETCDF3_64BIT")
     _contour_png(result, out / "deposit.png")

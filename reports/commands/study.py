@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from slumplab.labdata.schema import echo
+from slumplab.validation.jsonready import json_ready
 
 from ..cli import UsageError
 from .options import INTEGER, parse_number
@@ -96,11 +97,6 @@ def _progress(args):
     if args.quiet:
         return None
     return lambda line: print(line, file=sys.stderr, flush=True)
-
-
-def _jsonable(obj):
-    from slumplab.validation.calibration.save import json_ready
-    return json_ready(obj)
 
 
 def _fmt(v, spec=".3g") -> str:
@@ -210,7 +206,7 @@ def run_cost(args) -> int:
                              effects=not args.no_effects, effect_rounds=args.effect_rounds,
                              threads=args.threads, progress=_progress(args),
                              reference_dx=ref_dx)
-    d = _jsonable(study.as_dict())
+    d = json_ready(study.as_dict())
     if args.out:
         _write_cost(Path(args.out), d)
     if args.json:
@@ -322,7 +318,7 @@ def run_stability(args) -> int:
                                   order=args.order, **overrides)
     if only is not None and not study.rows:
         raise UsageError(f"--cases {args.cases!r} selects no case")
-    d = _jsonable(study.as_dict())
+    d = json_ready(study.as_dict())
     if args.out:
         from ..markdown import stability_study_markdown
 

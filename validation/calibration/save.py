@@ -14,26 +14,13 @@ runs, profiles), so a report can show the set's provenance and draw its figures 
 
 from __future__ import annotations
 
-import math
 from datetime import datetime, timezone
 
 from slumplab.model import paper
+from slumplab.validation.jsonready import json_ready
 
 #: Format version of the provenance record.
 PROVENANCE_FORMAT = 1
-
-
-def json_ready(obj):
-    """A copy of ``obj`` with numpy scalars as Python numbers and non-finite floats as None."""
-    if isinstance(obj, dict):
-        return {str(k): json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
-        return json_ready(obj.item())
-    return obj
 
 
 def _interval_text(law_result: dict) -> str:
@@ -101,4 +88,4 @@ def save_fit(store, result: dict, name: str, *, force: bool = False,
                     force=force)
 
 
-__all__ = ["PROVENANCE_FORMAT", "json_ready", "set_rows", "provenance", "save_fit"]
+__all__ = ["PROVENANCE_FORMAT", "set_rows", "provenance", "save_fit"]
