@@ -37,6 +37,7 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import tomli_w
 
 from slumplab.model import paper
 from slumplab.model import Coulomb, MuI, Outputs, cylinder_height, paper_scene
@@ -263,21 +264,21 @@ def write_folder(twin: Twin, folder, cache_dir=None) -> Path:
             f"dx = {twin.dx * 1e3:g} mm; noise sigma perimeter {twin.sigma_xy * 1e3:g} mm, "
             f"depth {twin.sigma_depth * 1e3:g} mm, front {twin.sigma_front * 1e3:g} mm, "
             f"seed {twin.seed}")
-    lines = ["[experiment]", f'id = "{twin.exp_id}"', f'description = "{desc}"',
-             f'source = "{SYNTHETIC_NOTE}"', "",
-             "[release]", 'material = "ballotini-100"',
-             f'grain_diameter = "{paper.GRAIN_DIAMETER * 1e6:g} um"',
-             f'mass = "{twin.mass!r} kg"', f'r0 = "{paper.R0 * 100:g} cm"',
-             f'slope = "{twin.slope!r} deg"',
-             f'bulk_density = "{paper.BULK_DENSITY:g} kg/m^3"',
-             f'source = "{SYNTHETIC_NOTE}"',
-             f'notes = "twin specification: {spec}"'.replace("'", ""), "", "[tables]"]
+    doc = {"experiment": {"id": twin.exp_id, "description": desc, "source": SYNTHETIC_NOTE},
+           "release": {"material": "ballotini-100",
+                       "grain_diameter": f"{paper.GRAIN_DIAMETER * 1e6:g} um",
+                       "mass": f"{twin.mass!r} kg", "r0": f"{paper.R0 * 100:g} cm",
+                       "slope": f"{twin.slope!r} deg",
+                       "bulk_density": f"{paper.BULK_DENSITY:g} kg/m^3",
+                       "source": SYNTHETIC_NOTE,
+                       "notes": f"twin specification: {spec}".replace("'", "")},
+           "tables": {}}
     for kind in ("perimeter", "profile", "front"):
         if kind in meas:
             (folder / f"{kind}.csv").write_text(_table_text(twin, kind, meas[kind]),
                                                 encoding="utf-8")
-            lines.append(f'{kind} = "{kind}.csv"')
-    (folder / "experiment.toml").write_text("\n".join(lines) + "\n", encoding="utf-8")
+            doc["tables"][kind] = f"{kind}.csv"
+    (folder / "experiment.toml").write_text(tomli_w.dumps(doc), encoding="utf-8")
     return folder
 
 

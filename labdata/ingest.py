@@ -68,9 +68,10 @@ experiment or table is replaced only with ``force``, and the previous version is
 from __future__ import annotations
 
 import hashlib
-import json
 from dataclasses import dataclass
 from pathlib import Path
+
+import tomli_w
 
 from .csvtable import format_table
 from .digitizer import DIGITIZER_COLUMNS, parse_digitizer
@@ -122,18 +123,6 @@ class IngestResult:
     notes: tuple[str, ...]
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{json.dumps(str(k))} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    return json.dumps(str(v), ensure_ascii=False)  # a JSON string is a valid TOML basic string
-
-
 def _conflicts(store: Store, plan: Plan, force: bool, label: str) -> list[Problem]:
     """Duplicate ids / existing tables (checked before writing, and again under the lock)."""
     out: list[Problem] = []
@@ -181,11 +170,13 @@ def _conflicts(store: Store, plan: Plan, force: bool, label: str) -> list[Proble
 
 
 def _ingest_log(plan: Plan, stamp: str, force: bool, entries: list, notes) -> bytes:
-    """One ``[[ingest]]`` entry of ingest.toml: what was brought and how it was read."""
-    log = ["[[ingest]]", f"time = {_toml_value(stamp)}", f"force = {_toml_value(bool(force))}",
-           f"release = {_toml_value(plan.release is not None)}",
-           f"tables = {_toml_value([i.kind for i in plan.inputs])}",
-           f"raw = {_toml_value(entries)}"]
+    """One ``[[ingest]]`` entry of ingest.toml: what was brought and how it was read.
+
+    Written by tomli-w; each entry starts with its own ``[[ingest]]`` header (its tables
+    follow it), so entries appended to the file one after another stay one valid document.
+    """
+    entry = {"time": stamp, "force": bool(force), "release": plan.release is not None,
+             "tables": [i.kind for i in plan.inputs], "raw": list(entries)}
     for inp in plan.inputs:
         opts = {"kind": inp.kind, "input": inp.label, "format": inp.fmt}
         if inp.fmt == "digitizer":
@@ -198,10 +189,10 @@ def _ingest_log(plan: Plan, stamp: str, force: bool, entries: list, notes) -> by
         if inp.table_uncertainty:
             opts["uncertainty"] = {c: f"{q.magnitude!r} {q.units}"
                                    for c, q in inp.table_uncertainty.items()}
-        log.append(f"{inp.kind} = {_toml_value(opts)}")
+        entry[inp.kind] = opts
     if notes:
-        log.append(f"notes = {_toml_value(list(notes))}")
-    return ("\n".join(log) + "\n\n").encode()
+        entry["notes"] = list(notes)
+    return (tomli_w.dumps({"ingest": [entry]}) + "\n").encode("utf-8")
 
 
 def _write_version(new: Path, plan: Plan, force: bool, notes) -> None:

@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 import pandas as pd
+import tomli_w
 
 from .columns import quantity_series
 from .safeio import atomic_write_bytes
@@ -80,14 +81,10 @@ def read_uncertainty_file(path: Path) -> dict:
 
 
 def format_uncertainty_file(table_u: dict) -> bytes:
-    """The text of ``uncertainty.toml`` for ``{kind: {column: Quantity}}``."""
-    lines = []
-    for kind in sorted(table_u):
-        lines.append(f"[{kind}]")
-        for c, q in table_u[kind].items():
-            lines.append(f'{c} = "{float(q.magnitude)!r} {format_unit(q.units)}"')
-        lines.append("")
-    return "\n".join(lines).encode("utf-8")
+    """The text of ``uncertainty.toml`` for ``{kind: {column: Quantity}}`` (tomli-w)."""
+    doc = {kind: {c: f"{float(q.magnitude)!r} {format_unit(q.units)}"
+                  for c, q in table_u[kind].items()} for kind in sorted(table_u)}
+    return tomli_w.dumps(doc).encode("utf-8")
 
 
 def with_uncertainty(frame: pd.DataFrame, kind: str, table_u: dict | None) -> pd.DataFrame:
