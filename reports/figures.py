@@ -12,9 +12,8 @@ import base64
 import contextlib
 import io
 import math
-import multiprocessing
 import os
-import warnings
+import pickle
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
@@ -330,45 +329,40 @@ def to_png_base64(fig) -> str:
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-_BATCH: list = []  # the figures render_png_base64 hands to its forked processes
-
-
-def _render_one(i: int) -> str:
+def _render_pickled(blob: bytes) -> str:
+    """:func:`to_png_base64` of a pickled figure, in a child process."""
     with style():
-        return to_png_base64(_BATCH[i])
+        return to_png_base64(pickle.loads(blob))
 
 
 def render_png_base64(figs, processes: int | None = None) -> list[str]:
     """:func:`to_png_base64` of many figures (drawn inside :func:`style`), in parallel.
 
     Rendering (text layout and rasterising, twice per figure for the tight bounding box)
-    is most of a report's drawing time.  Where the platform can fork, ``processes``
-    (default: the number of CPUs) forked copies of this process render the figures, which
-    they inherit, and send back only the PNG text; elsewhere, or if a forked process dies,
-    they are rendered here.  Either way the result is the same bytes, in the order given.
+    is most of a report's drawing time.  With ``processes`` > 1 (default: the number of
+    CPUs) the figures are pickled and rendered by child processes started with the
+    package's one start method, ``spawn`` (:mod:`slumplab.model.processes`), which send
+    back only the PNG text; with one process, or if a figure cannot be pickled or a child
+    dies, they are rendered here.  Either way the result is the same bytes, in the order
+    given.
     """
+    from slumplab.model.processes import child_context
+
     figs = list(figs)
     n = min(len(figs), processes or os.cpu_count() or 1)
-    if n > 1 and "fork" in multiprocessing.get_all_start_methods():
-        global _BATCH
-        _BATCH = figs
+    if n > 1:
         # the figures with the most panels first, so that no process is left with one last
         order = sorted(range(len(figs)), key=lambda i: -len(figs[i].axes))
         try:
-            with warnings.catch_warnings():
-                # Python >= 3.12 warns of fork in a process with threads (numba's, a
-                # progress thread): the forked process only draws, it takes no lock of theirs
-                warnings.simplefilter("ignore", DeprecationWarning)
-                with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as pool:
-                    pngs = list(pool.map(_render_one, order))
+            blobs = [pickle.dumps(figs[i]) for i in order]
+            with ProcessPoolExecutor(n, mp_context=child_context()) as pool:
+                pngs = list(pool.map(_render_pickled, blobs))
             out = [""] * len(figs)
             for i, png in zip(order, pngs):
                 out[i] = png
             return out
-        except (BrokenProcessPool, OSError):
+        except (BrokenProcessPool, OSError, pickle.PicklingError, TypeError, AttributeError):
             pass  # rendered here, below
-        finally:
-            _BATCH = []
     with style():
         return [to_png_base64(f) for f in figs]
 

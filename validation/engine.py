@@ -8,8 +8,8 @@ never a missing entry (a final check turns anything still missing into such a re
 
 Local pool
 ----------
-Worker processes are started with the ``spawn`` method on every platform (fork would copy
-numba's threads and locks; spawn behaves the same on Linux, macOS and Windows).  Each worker
+Worker processes are started with the ``spawn`` method on every platform, the package's one
+policy (docs/architecture.md, "Child processes": fork would copy numba's threads and locks).  Each worker
 runs numba on one thread (the pool already uses every core) and ends when the parent
 process ends, by any cause including ``kill -9``, in two ways:
 

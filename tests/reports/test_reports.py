@@ -155,9 +155,9 @@ def test_figures_take_ax_and_return_it():
     assert matplotlib.rcParams["axes.grid"] is False   # the style was not left global
 
 
-def test_figures_rendered_in_forked_processes_are_those_rendered_here(monkeypatch):
-    """render_png_base64: the same PNG bytes, in the order given, forked or not; a forked
-    process that dies leaves the figures to be rendered here."""
+def test_figures_rendered_in_child_processes_are_those_rendered_here(monkeypatch):
+    """render_png_base64: the same PNG bytes, in the order given, in spawned children or
+    not; a child that dies leaves the figures to be rendered here."""
     with F.style():
         figs = []
         for k in range(3):
@@ -170,11 +170,11 @@ def test_figures_rendered_in_forked_processes_are_those_rendered_here(monkeypatc
     assert F.render_png_base64(figs, processes=1) == here
     assert F.render_png_base64(figs, processes=2) == here
 
-    monkeypatch.setattr(F, "_render_one", _die)
+    monkeypatch.setattr(F, "_render_pickled", _die)
     assert F.render_png_base64(figs, processes=2) == here
 
 
-def _die(i):  # a forked renderer that dies (module level: it is sent by name)
+def _die(blob):  # a child renderer that dies (module level: it is sent by name)
     import os
     os._exit(1)
 
