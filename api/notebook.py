@@ -43,7 +43,7 @@ def mu_i(delta_s, delta_2, i0: float | None = None) -> MuI:
 
     ``i0`` defaults to the paper's 0.3.
     """
-    req = _scenes.SceneRequest({"friction": "mui", "delta_s": delta_s, "delta_2": delta_2,
+    req = _scenes.SceneRequest({"friction": "mu_i", "delta_s": delta_s, "delta_2": delta_2,
                                 "i0": i0}, cli=False)
     return _call(req.friction)
 
@@ -67,8 +67,8 @@ def scene(*, mass=None, h0=None, slope=None, friction=None, r0=None, bulk_densit
     slope : str or pint.Quantity, optional
         Inclination (``"10 deg"``).
     friction : Coulomb, MuI, Frictionless or str, optional
-        :func:`coulomb`, :func:`mu_i`, :func:`frictionless`, or ``"coulomb"`` / ``"mui"``
-        / ``"none"`` with the paper's angles.
+        :func:`coulomb`, :func:`mu_i`, :func:`frictionless`, or ``"coulomb"`` / ``"mu_i"``
+        (``"mui"`` is accepted too) / ``"none"`` with the paper's angles.
     r0, bulk_density, grain, release_x, t_max : str or pint.Quantity, optional
         Column radius, bulk density, grain diameter, distance of the column axis from the
         up-slope edge, time limit.

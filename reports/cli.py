@@ -20,6 +20,8 @@ import textwrap
 import traceback
 import warnings
 
+from slumplab._version import __version__
+
 #: Subcommand modules under :mod:`reports.commands`, in the order ``--help`` lists them.
 COMMANDS = ("simulate", "bench", "catalog", "ingest", "validate", "study", "calibrate")
 
@@ -61,6 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("--version", action="version", version=f"slumplab {__version__}",
+                        help="print slumplab's version and exit")
     parser.add_argument("--debug", action="store_true",
                         help="print the full traceback of an unexpected internal error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

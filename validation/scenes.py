@@ -55,7 +55,15 @@ _QUANTITIES = {
 }
 #: options that are bare numbers (integers for the grid)
 _NUMBERS = {"nx": True, "ny": True, "cfl": False, "i0": False, "order": True}
-FRICTIONS = ("coulomb", "mui", "none")
+FRICTIONS = ("coulomb", "mu_i", "none")
+#: Other spellings of a friction law accepted on input (the tables and the API say ``mu_i``).
+FRICTION_ALIASES = {"mui": "mu_i"}
+
+
+def friction_name(text: str) -> str:
+    """The canonical name of a friction law as typed (``"mui"`` -> ``"mu_i"``; case ignored)."""
+    key = str(text).strip().lower()
+    return FRICTION_ALIASES.get(key, key)
 
 #: options that describe the grid and the run, not the release (their defaults are not
 #: reported as "filled from the paper" by :attr:`SceneRequest.release_defaults_used`)
@@ -208,8 +216,8 @@ class SceneRequest:
             need += ["mass", "bulk_density"]
         kind = given.get("friction", PAPER_DEFAULTS["friction"])
         if isinstance(kind, str):
-            need += {"coulomb": ["delta"], "mui": ["delta_s", "delta_2", "i0"]}.get(
-                kind.lower(), [])
+            need += {"coulomb": ["delta"], "mu_i": ["delta_s", "delta_2", "i0"]}.get(
+                friction_name(kind), [])
         return {k: PAPER_DEFAULTS[k] for k in PAPER_DEFAULTS if k in need and k not in given}
 
     @property
@@ -224,11 +232,11 @@ class SceneRequest:
         fr = o["friction"]
         if isinstance(fr, (Coulomb, MuI, Frictionless)):
             return fr
-        kind = str(fr).lower() if isinstance(fr, str) else None
+        kind = friction_name(fr) if isinstance(fr, str) else None
         cli = self.cli
         if kind == "coulomb":
             return Coulomb(_angle("delta", o["delta"], cli=cli))
-        if kind == "mui":
+        if kind == "mu_i":
             ds = _angle("delta_s", o["delta_s"], cli=cli)
             d2 = _angle("delta_2", o["delta_2"], cli=cli)
             i0 = _number("i0", o["i0"], cli=cli)

@@ -21,9 +21,10 @@ def register(sub) -> None:
                     "and mu(I) 24/30 deg, each run to arrest on 1 and 2 threads; and the "
                     "kernel's throughput on a fully wet grid (1 mm film, frictionless, 200 steps).",
     )
-    p.add_argument("--threads", type=NumberList(int), default="1,2",
-                   help="thread counts, comma-separated (1,2)")
-    p.add_argument("--repeat", type=INTEGER, default=3, help="timed repetitions (median reported)")
+    p.add_argument("--threads", type=NumberList(int), default="1,2", metavar="N,N",
+                   help="thread counts, comma-separated (default 1,2)")
+    p.add_argument("--repeat", type=INTEGER, default=3, metavar="N",
+                   help="timed repetitions (median reported; default 3)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--peer", choices=("pyclaw",), default=None,
                    help="instead, run the same frictionless radial dam break (800 x 480, "

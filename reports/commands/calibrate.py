@@ -24,9 +24,10 @@ from slumplab.validation.jsonready import json_ready
 
 from ..cli import UsageError
 from ..outdir import OutputFolderError, prepare_output, staged_folder
-from .options import INTEGER, add_cache_options, add_order_option, cache_dir, parse_number
+from .options import (INTEGER, RESOLUTION_HELP, add_cache_options, add_order_option, cache_dir,
+                      friction_choice, parse_number)
 
-FRICTION_CHOICES = {"coulomb": ("coulomb",), "mui": ("mu_i",), "both": ("coulomb", "mu_i")}
+FRICTION_CHOICES = {"coulomb": ("coulomb",), "mu_i": ("mu_i",), "both": ("coulomb", "mu_i")}
 
 
 def register(subparsers) -> None:
@@ -35,7 +36,7 @@ def register(subparsers) -> None:
         description="Fit the friction law(s) to the measurements of the chosen experiments: "
                     "the paper's Table II sets first (which one wins), then a continuous "
                     "least-squares fit of the normalised residuals, with profile-likelihood "
-                    "95 %% intervals, the correlation of the mu(I) angles and whether each "
+                    "95 % intervals, the correlation of the mu(I) angles and whether each "
                     "parameter is identifiable from the data. Exit 2 on bad input.")
     p.add_argument("--store", metavar="DIR", help=f"user store folder (default: ${ENV_VAR})")
     sel = p.add_mutually_exclusive_group(required=True)
@@ -43,12 +44,14 @@ def register(subparsers) -> None:
     sel.add_argument("--group", metavar="KEY=VALUE",
                      help="every experiment whose catalogue column KEY equals VALUE, e.g. "
                           "material=ballotini-100 or slope='10 deg'")
-    p.add_argument("--friction", choices=tuple(FRICTION_CHOICES), default="both",
-                   help="law(s) to fit (default both)")
+    p.add_argument("--friction", type=friction_choice, choices=tuple(FRICTION_CHOICES),
+                   default="both",
+                   help="law(s) to fit: coulomb, mu_i ('mui' is accepted too) or both "
+                        "(default)")
     add_order_option(p, 2, "the calibration runs")
     p.add_argument("--resolution", metavar="R", default="standard",
-                   help="quick (10 mm), standard (5 mm, default), paper (2.5 mm) or a cell "
-                        "size with its unit; the fitted angles carry the grid's bias")
+                   help=RESOLUTION_HELP + " (default standard); the fitted angles carry the "
+                        "grid's bias")
     p.add_argument("--bounds", metavar="NAME=LO:HI", action="append", default=[],
                    help="narrow a parameter's range in degrees, e.g. delta=25:35 "
                         "(repeatable); must stay inside physics (above the slope + 0.5 deg, "
@@ -180,7 +183,7 @@ def run(args) -> int:
     laws = FRICTION_CHOICES[args.friction]
     free = tuple(dict.fromkeys(args.free))
     if free and "mu_i" not in laws:
-        raise UsageError(f"--free {', '.join(free)} applies to mu(I) only (--friction mui "
+        raise UsageError(f"--free {', '.join(free)} applies to mu(I) only (--friction mu_i "
                          "or both)")
     bounds = _parse_bounds(args.bounds, laws, free)
     bayes = _bayes_options(args)

@@ -105,6 +105,18 @@ INTEGER = Number(int)
 REAL = Number(float)
 
 
+#: The help of ``--resolution``, the one name of the cell size on the command line.
+RESOLUTION_HELP = ("cell size: quick (10 mm), standard (5 mm), paper (2.5 mm) or a length "
+                   "with its unit, e.g. 4mm")
+
+
+def friction_choice(text: str) -> str:
+    """An argparse ``type`` for ``--friction``: the law's canonical name (``mui`` -> ``mu_i``,
+    as the tables and the notebook API spell it), checked against the option's choices."""
+    from slumplab.validation.scenes import friction_name
+    return friction_name(text)
+
+
 def add_cache_options(p) -> None:
     """``--cache DIR`` and ``--no-cache`` (the solver run cache, see :func:`cache_dir`)."""
     p.add_argument("--cache", metavar="DIR",
@@ -134,5 +146,5 @@ def cache_dir(args) -> Path | None:
     return default_cache_dir()
 
 
-__all__ = ["parse_number", "Number", "NumberList", "INTEGER", "REAL", "add_cache_options",
-           "add_order_option", "cache_dir"]
+__all__ = ["parse_number", "Number", "NumberList", "INTEGER", "REAL", "RESOLUTION_HELP",
+           "friction_choice", "add_cache_options", "add_order_option", "cache_dir"]

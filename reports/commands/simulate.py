@@ -20,11 +20,11 @@ from slumplab.reports.cli import UsageError
 from slumplab.validation.jsonready import json_ready
 
 from ..outdir import OutputFolderError, prepare_output, staged_folder
-from .options import INTEGER, REAL
+from .options import INTEGER, REAL, RESOLUTION_HELP, friction_choice
 
 #: CLI option -> SceneRequest key.
 _OPTIONS = ("mass", "h0", "r0", "bulk_density", "slope", "friction", "delta", "delta_s",
-            "delta_2", "i0", "grain", "dx", "nx", "ny", "release_x", "t_max", "cfl", "order")
+            "delta_2", "i0", "grain", "nx", "ny", "release_x", "t_max", "cfl", "order")
 
 
 def register(sub) -> None:
@@ -35,38 +35,71 @@ def register(sub) -> None:
                     "100um. Defaults are the paper's (r0 5 cm, bulk density 1.4 g/cm^3, "
                     "dx 2.5 mm, 800 x 480 cells, M = 0.5 kg, slope 10 deg, Coulomb 30 deg).",
     )
-    p.add_argument("scene", nargs="?", help="scene TOML file (keys as the options below)")
-    p.add_argument("--mass", help="released mass, e.g. 0.5kg (sets h0 from r0 and bulk density)")
-    p.add_argument("--h0", help="column height, e.g. 4.3cm (overrides --mass)")
-    p.add_argument("--r0", help="column radius (default 5cm)")
-    p.add_argument("--bulk-density", dest="bulk_density", help="default 1.4g/cm^3")
-    p.add_argument("--slope", help="plane inclination, e.g. 10deg")
-    p.add_argument("--friction", choices=("coulomb", "mui", "none"))
-    p.add_argument("--delta", help="Coulomb friction angle (default 30deg)")
-    p.add_argument("--delta-s", dest="delta_s", help="mu(I) delta_s (default 24deg)")
-    p.add_argument("--delta-2", dest="delta_2", help="mu(I) delta_2 (default 30deg)")
-    p.add_argument("--i0", type=REAL, help="mu(I) I0 (default 0.3)")
-    p.add_argument("--grain", help="grain diameter (default 100um)")
-    p.add_argument("--dx", help="cell size (default 2.5mm)")
-    p.add_argument("--nx", type=INTEGER, help="cells down-slope (default 800)")
-    p.add_argument("--ny", type=INTEGER, help="cells across (default 480)")
-    p.add_argument("--release-x", dest="release_x", help="column axis from the up-slope edge (0.5m)")
-    p.add_argument("--t-max", dest="t_max", help="time limit (default 30s)")
-    p.add_argument("--cfl", type=REAL, help="Courant number (default 0.45, at most 0.5)")
+    p.add_argument("scene", nargs="?", metavar="SCENE.toml",
+                   help="scene TOML file (keys as the options below)")
+    p.add_argument("--mass", metavar="M", help="released mass, e.g. 0.5kg (sets h0 from r0 "
+                                               "and bulk density; default 0.5kg)")
+    p.add_argument("--h0", metavar="H", help="column height, e.g. 4.3cm (overrides --mass)")
+    p.add_argument("--r0", metavar="R", help="column radius (default 5cm)")
+    p.add_argument("--bulk-density", dest="bulk_density", metavar="RHO",
+                   help="bulk density of the released grains (default 1.4g/cm^3)")
+    p.add_argument("--slope", metavar="ANGLE", help="plane inclination, e.g. 10deg (default)")
+    p.add_argument("--friction", type=friction_choice, choices=("coulomb", "mu_i", "none"),
+                   help="friction law: coulomb (default; angle --delta), mu_i (angles "
+                        "--delta-s, --delta-2 and --i0; 'mui' is accepted too) or none")
+    p.add_argument("--delta", metavar="ANGLE", help="Coulomb friction angle (default 30deg)")
+    p.add_argument("--delta-s", dest="delta_s", metavar="ANGLE",
+                   help="mu(I) delta_s (default 24deg)")
+    p.add_argument("--delta-2", dest="delta_2", metavar="ANGLE",
+                   help="mu(I) delta_2 (default 30deg)")
+    p.add_argument("--i0", type=REAL, metavar="I0", help="mu(I) I0 (default 0.3)")
+    p.add_argument("--grain", metavar="D", help="grain diameter (default 100um)")
+    p.add_argument("--resolution", "--dx", dest="resolution", metavar="R",
+                   help=RESOLUTION_HELP + "; the grid covers the paper's 2 m x 1.2 m plane "
+                        "unless --nx/--ny say otherwise (default: paper, 800 x 480 cells)")
+    p.add_argument("--nx", type=INTEGER, metavar="N", help="cells down-slope (default: the "
+                                                           "plane's length at the cell size)")
+    p.add_argument("--ny", type=INTEGER, metavar="N", help="cells across (default: the "
+                                                           "plane's width at the cell size)")
+    p.add_argument("--release-x", dest="release_x", metavar="X",
+                   help="column axis from the up-slope edge (default 0.5m)")
+    p.add_argument("--t-max", dest="t_max", metavar="T", help="time limit (default 30s)")
+    p.add_argument("--cfl", type=REAL, metavar="C",
+                   help="Courant number (default 0.45, at most 0.5)")
     p.add_argument("--order", type=INTEGER, choices=(1, 2),
                    help="spatial order: 1, the paper's first-order Godunov scheme (default, "
                         "as the paper ran it), or 2, MUSCL (minmod slopes, Heun's method), "
                         "the order 'slumplab validate' and 'calibrate' use")
-    p.add_argument("--edge", help="depth that marks the deposit edge (default 1 mm, the "
+    p.add_argument("--edge", metavar="H", help="depth that marks the deposit edge (default 1 mm, the "
                                   "paper's outermost model contour, or one grain if larger)")
-    p.add_argument("--max-memory", dest="max_memory",
+    p.add_argument("--max-memory", dest="max_memory", metavar="BYTES",
                    help="refuse a grid whose initial arrays need more than this (default 4GiB)")
-    p.add_argument("--out", help="folder for the final deposit (deposit.nc, NetCDF) and a "
+    p.add_argument("--out", metavar="DIR", help="folder for the final deposit (deposit.nc, NetCDF) and a "
                                  "contour map (deposit.png), written whole or not at all; "
                                  "an existing one is replaced only if it is an earlier "
                                  "simulate output")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+def _cell_size(text: str, options: dict) -> dict:
+    """``dx`` (and the grid over the paper's plane, where ``options`` names no ``nx``/``ny``)
+    for ``--resolution``: a preset (quick, standard, paper) or a cell size with its unit.
+
+    A text that is not a positive length is passed on as ``dx`` as it is, so that the
+    scene's own check names it (``--dx must be positive``)."""
+    from slumplab.validation.cases import RESOLUTIONS, Resolution
+    from slumplab.validation.units import UnitInputError, parse_length
+
+    key = text.strip().lower()
+    try:
+        dx = RESOLUTIONS[key] if key in RESOLUTIONS else parse_length(text)
+    except UnitInputError:
+        return {"dx": text}
+    nx, ny = Resolution(key, dx).grid
+    out = {"dx": f"{dx!r} m"}
+    out.update({k: v for k, v in (("nx", nx), ("ny", ny)) if k not in options})
+    return out
 
 
 def _summary(result, h_edge: float) -> dict:
@@ -98,6 +131,8 @@ def run(args) -> int:
     try:
         options = read_scene_toml(args.scene) if args.scene else {}
         options.update({k: getattr(args, k) for k in _OPTIONS if getattr(args, k) is not None})
+        if args.resolution is not None:
+            options.update(_cell_size(args.resolution, options))
         request = SceneRequest(options)
         scene = request.scene()
         h_edge = (edge_threshold(args.edge) if args.edge
@@ -156,8 +191,12 @@ def _save(result, summary: dict, out: Path) -> None:
     NetCDF3 through scipy: scipy is already a dependency, so a fresh install writes and
     reads the file without the HDF5 libraries that the netCDF4 / h5netcdf backends need.
     """
+    from slumplab._version import __version__, software_versions
+
     ds = result.to_xarray()
     ds.attrs["summary"] = json.dumps(json_ready(summary))
+    ds.attrs["slumplab_version"] = __version__
+    ds.attrs["versions"] = json.dumps(software_versions())
     ds.attrs["edge_threshold_m"] = float(summary.get("edge_threshold_m", math.nan))
     ds.to_netcdf(out / "deposit.nc", engine="scipy", format="NETCDF3_64BIT")
     _contour_png(result, out / "deposit.png")

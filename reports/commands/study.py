@@ -39,7 +39,9 @@ def register(subparsers) -> None:
                     "spacings 10, 5, 2.5, 1.25 mm with every scheme option, each release also "
                     "once at a finer reference grid (order 2); report errors against it, "
                     "observed orders, cost laws, the Pareto front, the cheapest setting per "
-                    "tolerance and per accuracy (1, 2, 5 %%) and the cost of each effect.")
+                    "tolerance and per accuracy (1, 2, 5 %) and the cost of each effect.  "
+                    "--finest and --coarsest bound the ladder of cell sizes the study runs, "
+                    "so they are two lengths, not one --resolution.")
     c.add_argument("--finest", metavar="DX", default="1.25mm",
                    help="finest grid spacing with its unit (default 1.25mm; 2.5mm for a quicker run)")
     c.add_argument("--coarsest", metavar="DX", default="10mm",

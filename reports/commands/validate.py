@@ -24,7 +24,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
-from .options import INTEGER, REAL, add_cache_options, add_order_option, cache_dir
+from .options import INTEGER, REAL, RESOLUTION_HELP, add_cache_options, add_order_option, cache_dir
 from ..outdir import MARKER, OutputFolderError, prepare_output, staged_folder
 
 DEFAULT_OUT_ROOT = Path("slumplab-out")
@@ -69,8 +69,7 @@ def register(subparsers) -> None:
     add_order_option(p, 2, "the validation tier's runs (the reproduction tier keeps the "
                            "paper's order 1)")
     p.add_argument("--resolution", metavar="R", default="standard",
-                   help="quick (10 mm), standard (5 mm, default), paper (2.5 mm) or a cell "
-                        "size with its unit, e.g. 4mm; with --uncertainty numerical or full "
+                   help=RESOLUTION_HELP + " (default standard); with --uncertainty numerical or full "
                         "the verdicts judge the runs at half this size.  What each costs and "
                         "buys: 'slumplab study cost'")
     p.add_argument("--accuracy", metavar="F", type=REAL,
@@ -85,7 +84,7 @@ def register(subparsers) -> None:
     p.add_argument("--full-sweep", action="store_true",
                    help="every Table II set on every experiment (default: the best fit per "
                         "slope, and all Table II sets only where measurements exist)")
-    p.add_argument("--tiers", default="verification,reproduction,validation",
+    p.add_argument("--tiers", metavar="TIERS", default="verification,reproduction,validation",
                    help="tiers to run (comma-separated; default all three)")
     p.add_argument("--experiments", metavar="IDS", help="comma-separated experiment ids")
     p.add_argument("--params", metavar="NAME",

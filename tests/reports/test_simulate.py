@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from slumplab._version import __version__, software_versions
 from slumplab.reports.cli import main
 from slumplab.reports.outdir import MARKER
 
@@ -39,6 +40,10 @@ def test_simulate_writes_a_netcdf_with_units_on_every_variable(written):
         scene = json.loads(ds.attrs["scene"])
         summary = json.loads(ds.attrs["summary"])
         assert ds.attrs["solver_version"]
+        # the version of slumplab and of the packages the numbers depend on, as results.json
+        assert ds.attrs["slumplab_version"] == __version__
+        assert json.loads(ds.attrs["versions"]) == software_versions()
+        assert json.loads(ds.attrs["versions"])["slumplab"] == __version__
         # x and y are cell centres from the release axis (0.5 m from the top, centred across)
         np.testing.assert_allclose(ds["x"].values, (np.arange(100) + 0.5) * 0.02 - 0.5)
         np.testing.assert_allclose(ds["y"].values, (np.arange(60) + 0.5) * 0.02 - 0.6)
