@@ -82,7 +82,7 @@ def fake_calibrate(monkeypatch):
     """calibrate without runs: the fit, the figures and --save replaced by records."""
     import slumplab.reports.commands.calibrate as C
     import slumplab.reports.figures_calibration as FC
-    import slumplab.validation.calibration.intervals as CI
+    import slumplab.validation.calibration.driver as CI
     import slumplab.validation.calibration.save as CS
 
     state = {"runs": 0, "saved": 0, "figures": ["objective.png"]}
