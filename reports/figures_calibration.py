@@ -1,4 +1,4 @@
-"""Figures of a friction calibration (from :func:`validation.calibration.intervals.calibrate`'s result).
+"""Figures of a friction calibration (from :func:`validation.calibration.driver.calibrate`'s result).
 
 Nothing here runs the solver: every point drawn is a parameter set the calibration already
 evaluated (Table II sets, refinement steps, finite differences, profile points).

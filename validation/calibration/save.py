@@ -1,6 +1,6 @@
 """A calibration's result as a friction parameter set of the user store, and back.
 
-:func:`save_fit` writes the fitted law(s) of a :func:`validation.calibration.intervals.calibrate`
+:func:`save_fit` writes the fitted law(s) of a :func:`validation.calibration.driver.calibrate`
 result with :func:`labdata.paramsets.save_set` (atomically, under the store lock; a name is
 replaced only with ``force``, the old version kept in the store's history).  The set holds
 one ``friction_sets`` row per law (``<name>-coulomb``, ``<name>-mu_i``) and a provenance
