@@ -241,11 +241,12 @@ def validate(store=None, experiments=None, *, resolution="standard", selection="
     Returns
     -------
     pandas.DataFrame
-        One row per case x metric, the harness's public rows: ``case_id``,
-        ``experiment_id``, ``friction``, ``params``, ``metric``, ``predicted``,
-        ``measured``, ``error``, ``tolerance``, ``verdict``, ``reason``, ``unit`` (the unit
-        of predicted/measured, SI), ...; ``verdict`` is ``not measured`` where the store
-        holds no measurement to compare with.
+        One row per case x metric (:func:`rows_frame`): ``case_id``, ``experiment_id``,
+        ``friction``, ``params``, ``metric``, ``predicted``, ``measured``, ``abs_error``,
+        ``rel_error``, ``error``, ``tolerance`` (with its ``kind``), the standard
+        uncertainties ``u_num``, ``u_input``, ``u_meas``, ``u_val``, ``verdict``,
+        ``reason``, ``unit`` (SI); every quantity a :class:`pint.Quantity` with its unit.
+        ``verdict`` is ``not measured`` where the store holds no measurement.
     """
     import pandas as pd
 
@@ -272,7 +273,55 @@ def validate(store=None, experiments=None, *, resolution="standard", selection="
                              selection=selection, n_jobs=jobs, cache_dir=cache, quiet=True)
     except UnitInputError as exc:
         raise InputError(f"resolution or order: {exc}") from None
-    return pd.DataFrame([r.as_dict() for r in result.rows])
+    return rows_frame(result.rows)
+
+
+#: The quantity columns of :func:`validate`'s table and the unit each takes: the row's own
+#: unit, or none (a fraction) for a relative error or tolerance.
+QUANTITY_COLUMNS = ("predicted", "measured", "abs_error", "rel_error", "error", "tolerance",
+                    "u_num", "u_input", "u_meas", "u_val")
+
+
+def rows_frame(rows):
+    """Comparison rows as a DataFrame whose quantity columns carry their units.
+
+    Parameters
+    ----------
+    rows : list of slumplab.validation.rows.Row
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows' columns; :data:`QUANTITY_COLUMNS` hold :class:`pint.Quantity` cells of the
+        one slumplab registry, each in its row's ``unit`` (metres for lengths, dimensionless
+        for ratios and the perimeter IoU); ``rel_error`` is |S - D| / |D| and ``error`` and
+        ``tolerance`` are dimensionless where the row's tolerance ``kind`` is ``relative``.
+        One pint-pandas column holds one unit, and a table mixes lengths and ratios, so the
+        cells are quantities; the rows of one metric convert to a pint-pandas column with
+        ``frame[frame.metric == "x_d"]["predicted"].astype("pint[m]")``.
+    """
+    import pandas as pd
+
+    from slumplab.labdata.units import Q_
+    from slumplab.reports.document import row_errors
+
+    out = []
+    for r in rows:
+        d = r.as_dict()
+        unit = r.unit or ""
+        d["abs_error"], d["rel_error"] = row_errors(r)
+        rel = r.kind == "relative"
+        for col in QUANTITY_COLUMNS:
+            v = d.get(col)
+            v = float("nan") if v is None else float(v)
+            d[col] = Q_(v, "" if col == "rel_error" or (rel and col in ("error", "tolerance"))
+                        else unit)
+        out.append(d)
+    frame = pd.DataFrame(out)
+    for col in QUANTITY_COLUMNS:
+        if col in frame:
+            frame[col] = frame[col].astype(object)
+    return frame
 
 
 __all__ = ["PaperDefaultsWarning", "InputError", "coulomb", "mu_i", "frictionless", "scene",

@@ -26,6 +26,20 @@ def cell_text(v) -> str:
     return str(v)
 
 
+def unit_label(unit: str) -> str:
+    """A column header's unit: ``[m]``, ``[s]``, ``[-]`` for a dimensionless measure."""
+    return f"[{unit or '-'}]"
+
+
+def unit_groups(rows) -> list:
+    """Comparison rows split by their ``unit``: ``[(unit, rows), ...]`` in the order each
+    unit first appears, so that every table of them can carry its unit in its header."""
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(r.unit or "", []).append(r)
+    return list(groups.items())
+
+
 @dataclass
 class Paragraph:
     """A paragraph of plain text; ``note`` renders it small."""

@@ -46,7 +46,8 @@ from __future__ import annotations
 
 import math
 
-from .blocks import Document, Figure, Paragraph, Section, Table, cell_text, versions_text
+from .blocks import (Document, Figure, Paragraph, Section, Table, cell_text, unit_groups,
+                     unit_label, versions_text)
 from .uncertainty_section import uncertainty_section
 
 TIERS = ("verification", "reproduction", "validation")
@@ -60,13 +61,73 @@ def run_counts(result) -> dict:
             "total_s": float(result.timing.get("total_s", 0.0))}
 
 
-def _rows_table(rows, verdict_col=6, **kw):
+def tolerance_text(kind: str, value, unit: str = "") -> str:
+    """A tolerance with its kind and unit, as a reader checks it against a row.
+
+    Parameters
+    ----------
+    kind : {"relative", "absolute", "at_most", "at_least"}
+        :attr:`slumplab.validation.tolerances.Tolerance.kind`.
+    value : float
+        The tolerance: a fraction [-] for ``relative``, else in ``unit``.
+    unit : str
+        The row's unit ('' for a dimensionless measure).
+
+    Returns
+    -------
+    str
+        ``"relative ≤ 0.1"``, ``"absolute ≤ 0.005 m"``, ``"≤ 0.02 m"`` (the measure itself
+        at most) or ``"≥ 0.8"`` (larger is better); the bare value for a row of no stated
+        kind; '' when no tolerance applies.
+    """
+    if value is None or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return ""
+    u = f" {unit}" if unit else ""
+    if kind == "relative":
+        return f"relative ≤ {value:.4g}"
+    if kind == "absolute":
+        return f"absolute ≤ {value:.4g}{u}"
+    if kind == "at_least":
+        return f"≥ {value:.4g}{u}"
+    if kind == "at_most":
+        return f"≤ {value:.4g}{u}"
+    return f"{value:.4g}{u}"
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def row_errors(r) -> tuple:
+    """The absolute error |S - D| [row unit] and the relative error |S - D| / |D| [-] of a
+    comparison row; None where a row has no reference value (an agreement measure such as
+    the perimeter IoU is judged on its own value, in ``predicted``)."""
+    if r.kind in ("at_most", "at_least") or not (_finite(r.predicted) and _finite(r.measured)):
+        return None, None
+    diff = abs(r.predicted - r.measured)
+    return diff, (diff / abs(r.measured) if r.measured else None)
+
+
+def _comparison_head(unit: str, lead: list, tail: list, ref: str = "reference") -> list:
+    u = unit_label(unit)
+    return [*lead, f"predicted {u}", f"{ref} {u}", f"abs. error {u}",
+            "rel. error [-]", "tolerance", *tail]
+
+
+def _comparison_cells(r) -> list:
+    err_abs, err_rel = row_errors(r)
+    return [r.predicted, r.measured, err_abs, err_rel,
+            tolerance_text(r.kind, r.tolerance, r.unit)]
+
+
+def _rows_table(rows, **kw) -> list:
+    """The comparison tables of a tier: one per unit, the unit in every header."""
     if not rows:
-        return Paragraph("No comparisons (tier not run).")
-    return Table(["case", "metric", "predicted", "reference", "error", "tolerance", "verdict",
-                  "gated", "reason"],
-                 [[r.case_id, r.metric, r.predicted, r.measured, r.error, r.tolerance,
-                   r.verdict, r.gated, r.reason] for r in rows], verdict_col=verdict_col, **kw)
+        return [Paragraph("No comparisons (tier not run).")]
+    return [Table(_comparison_head(unit, ["case", "metric"], ["verdict", "gated", "reason"]),
+                  [[r.case_id, r.metric, *_comparison_cells(r), r.verdict, r.gated, r.reason]
+                   for r in group], verdict_col=7, **kw)
+            for unit, group in unit_groups(rows)]
 
 
 def _plural(n: int, one: str, many: str | None = None) -> str:
@@ -109,42 +170,44 @@ def _gate_sections(result, verdict) -> list:
     from slumplab.validation.rows import Gate, verdict_rows
 
     groups = verdict_rows(result.rows, verdict["gate"])
-    head = ["tier", "case", "metric", "verdict", "predicted", "reference", "error",
-            "tolerance"]
 
-    def cells(r):
-        return [r.tier, r.case_id, r.metric, r.verdict, r.predicted, r.measured, r.error,
-                r.tolerance]
+    def tables(rows, extra=None):
+        return [Table(_comparison_head(unit, ["tier", "case", "metric", "verdict"],
+                                       ["why not gated"] if extra else []),
+                      [[r.tier, r.case_id, r.metric, r.verdict, *_comparison_cells(r),
+                        *([extra(r)] if extra else [])] for r in group], verdict_col=3)
+                for unit, group in unit_groups(rows)]
 
     out = []
     if groups["gated_fail"]:
-        out.append(Section("failures", "Gated failures", [
-            Table(head, [cells(r) for r in groups["gated_fail"]], verdict_col=3)]))
+        out.append(Section("failures", "Gated failures", tables(groups["gated_fail"])))
     if groups["inconclusive"]:
         out.append(Section("gated_inconclusive", "Inconclusive comparisons in the gate", [
-            Table(head, [cells(r) for r in groups["inconclusive"]], verdict_col=3),
+            *tables(groups["inconclusive"]),
             Paragraph("The uncertainty band straddles the tolerance: neither a pass nor a "
                       "fail. These do not set the exit code unless --gate names "
                       "'inconclusive'; each reason says what would decide it.", note=True)]))
     if groups["ungated_fail"]:
         g = Gate(verdict["gate"])
         out.append(Section("ungated_failures", "Failing checks that do not gate", [
-            Table(head + ["why not gated"],
-                  [cells(r) + [g.why_not(r)] for r in groups["ungated_fail"]], verdict_col=3),
+            *tables(groups["ungated_fail"], g.why_not),
             Paragraph(f"Failing, but outside the gate ({verdict['gate']}): they do not set the "
                       "exit code, and junit.xml lists them as skipped with this reason. "
                       f"By tier: {_per_tier(groups['ungated_fail'])}.", note=True)]))
     return out
 
 
-def _validation_table(rows, **kw):
+def _validation_table(rows, **kw) -> list:
+    """The validation comparisons: one table per unit, the unit in every header."""
     if not rows:
-        return Paragraph("None.")
-    return Table(["case", "experiment", "friction", "params", "metric", "predicted",
-                  "measured", "error", "tolerance", "u_val", "verdict", "gated", "reason"],
-                 [[r.case_id, r.experiment_id, r.friction, r.params, r.metric, r.predicted,
-                   r.measured, r.error, r.tolerance, getattr(r, "u_val", None), r.verdict,
-                   r.gated, r.reason] for r in rows], verdict_col=10, **kw)
+        return [Paragraph("None.")]
+    return [Table(_comparison_head(unit, ["case", "experiment", "friction", "params", "metric"],
+                                   [f"u_val {unit_label(unit)}", "verdict", "gated", "reason"],
+                                   "measured"),
+                  [[r.case_id, r.experiment_id, r.friction, r.params, r.metric,
+                    *_comparison_cells(r), getattr(r, "u_val", None), r.verdict, r.gated,
+                    r.reason] for r in group], verdict_col=11, **kw)
+            for unit, group in unit_groups(rows)]
 
 
 def _figs(figures, *keys) -> list:
@@ -193,14 +256,15 @@ def build_document(result, *, figures=None, meta=None, cost=None, stability=None
         "'not measured' and 'not yet' are never a pass and never gate; 'inconclusive' is "
         "never a pass and gates only when --gate names 'inconclusive'.", note=True)]))
     doc.sections += _gate_sections(result, verdict)
-    doc.sections.append(Section("verification", "Verification", [
-        _rows_table([r for r in result.rows if r.tier == "verification"])]))
+    doc.sections.append(Section("verification", "Verification",
+                                _rows_table([r for r in result.rows
+                                             if r.tier == "verification"])))
     rep = Section("reproduction", "Reproduction", [
         Paragraph("The paper's scheme, as the paper ran it: first-order Godunov (HLLC) at "
                   f"{_mm(result.resolution.dx)}.  The validation tier's runs here are of "
                   f"order {result.resolution.order} (2, MUSCL, by default), judged on a "
                   "grid study refined from the chosen cell size."),
-        _rows_table([r for r in result.rows if r.tier == "reproduction"])])
+        *_rows_table([r for r in result.rows if r.tier == "reproduction"])])
     if result.scaling_fits:
         rep.blocks.append(Table(["Section V scaling", "fitted exponent", "prefactor", "runs",
                                  "paper"],
@@ -241,11 +305,11 @@ def _validation_section(result, figures) -> Section:
         if figures.get(key):
             sec.blocks.append(Section(key, name, list(figures[key]), detail=True))
     sec.blocks.append(Section("compared", "Comparisons with measurements",
-                              [_validation_table(compared)]))
+                              _validation_table(compared)))
     rest = [r for r in val if r.verdict not in ("pass", "fail", "inconclusive")]
     if rest:
         sec.blocks.append(Section("not_compared", "Comparisons without a measurement",
-                                  [_validation_table(rest)], detail=True))
+                                  _validation_table(rest), detail=True))
     if result.edge_summary:
         sec.blocks.append(Section("edge", "Edge threshold sensitivity", [
             Paragraph("Relative change of each model metric against the default edge (one "
@@ -342,11 +406,13 @@ def stability_study_section(study: dict) -> Section:
 CONSOLE_NAMED = 5
 
 
-def _section_table(doc: Document, key: str) -> Table | None:
+def _section_rows(doc: Document, key: str) -> list | None:
+    """(head, text row) of every table of a section, in order; None if no such section."""
     try:
-        return next(b for b in doc.section(key).blocks if isinstance(b, Table))
-    except (KeyError, StopIteration):
+        sec = doc.section(key)
+    except KeyError:
         return None
+    return [(b.head, r) for b in sec.blocks if isinstance(b, Table) for r in b.text_rows()]
 
 
 def render_console(doc: Document, named: int = CONSOLE_NAMED) -> str:
@@ -366,18 +432,16 @@ def render_console(doc: Document, named: int = CONSOLE_NAMED) -> str:
         lines.append(f"  {meta['Verdict']}")
     for key, word, what in (("failures", "FAIL", "failing"),
                             ("gated_inconclusive", "INCONCLUSIVE", "inconclusive")):
-        table = _section_table(doc, key)
-        if table is None:
+        rows = _section_rows(doc, key)
+        if not rows:
             continue
-        rows = table.text_rows()
-        for r in rows[:named]:
+        for cols, r in rows[:named]:
             lines.append(f"  {word} " + " ".join(r[:3]) + ": " + ", ".join(
-                f"{h} {v}" for h, v in zip(table.head[3:], r[3:])))
+                f"{h} {v}" for h, v in zip(cols[3:], r[3:]) if v))
         if len(rows) > named:
             lines.append(f"  ... and {len(rows) - named} more {what} (see the report)")
-    table = _section_table(doc, "ungated_failures")
-    if table is not None:
-        rows = table.text_rows()
+    rows = [r for _, r in _section_rows(doc, "ungated_failures") or []]
+    if rows:
         tiers = {t: sum(r[0] == t for r in rows) for t in TIERS}
         names = "; ".join(" ".join(r[:3]) for r in rows[:named])
         more = f"; and {len(rows) - named} more" if len(rows) > named else ""
@@ -388,5 +452,6 @@ def render_console(doc: Document, named: int = CONSOLE_NAMED) -> str:
 
 
 __all__ = ["Document", "Section", "Paragraph", "Table", "Figure", "cell_text", "run_counts",
+           "unit_label", "tolerance_text", "row_errors",
            "build_document", "cost_study_section", "stability_study_section",
            "verdict_text", "versions_text", "render_console", "CONSOLE_NAMED"]

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from .blocks import Figure, Paragraph, Section, Table
+from .blocks import Figure, Paragraph, Section, Table, unit_groups, unit_label
 
 RULE = (
     "Each comparison has the error E = S - D (model minus lab) and the validation uncertainty "
@@ -54,14 +54,18 @@ def uncertainty_section(result, *, figures: bool = True) -> Section:
                 sec.blocks.append(Figure(f"{metric}: E ± {k:g} u_val of each measured case "
                                          "against its tolerance", F.to_png_base64(fig)))
     if compared:
-        sec.blocks.append(Section("budget", "Uncertainty budget per comparison", [Table(
-            ["case", "metric", "E", "u_num", "u_input", "u_meas", "u_val", "dominant",
-             "observed order", "converged", "verdict"],
-            [[r.case_id, r.metric, _err(r), r.u_num, r.u_input,
-              "not stated" if r.u_meas is None else r.u_meas, r.u_val, _dominant(r),
-              r.observed_order, r.converged, r.verdict] for r in compared], verdict_col=10),
-            Paragraph("Standard uncertainties in the unit of each metric (m for lengths).",
-                      note=True)]))
+        tables = []
+        for unit, rows in unit_groups(compared):
+            u = unit_label(unit)
+            tables.append(Table(
+                ["case", "metric", f"E {u}", f"u_num {u}", f"u_input {u}", f"u_meas {u}",
+                 f"u_val {u}", "dominant", "observed order [-]", "converged", "verdict"],
+                [[r.case_id, r.metric, _err(r), r.u_num, r.u_input,
+                  "not stated" if r.u_meas is None else r.u_meas, r.u_val, _dominant(r),
+                  r.observed_order, r.converged, r.verdict] for r in rows], verdict_col=10))
+        sec.blocks.append(Section("budget", "Uncertainty budget per comparison", [
+            *tables, Paragraph("Standard uncertainties, in the unit of each table's metrics.",
+                               note=True)]))
     inc = [r for r in compared if r.verdict == "inconclusive"]
     if inc:
         sec.blocks.append(Section("inconclusive", "What would settle each inconclusive "

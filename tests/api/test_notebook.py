@@ -159,11 +159,21 @@ def test_validate_compares_with_the_stored_measurements(tmp_path):
     assert set(table["friction"]) == {"coulomb", "mu_i"}
     xd = table[table["metric"] == "x_d"]
     assert len(xd) == table["case_id"].nunique()
-    np.testing.assert_allclose(xd["measured"], 0.20, rtol=1e-12)  # the perimeter's tip
+    # quantities carry their units: the perimeter's tip is 20 cm down slope
+    np.testing.assert_allclose([q.m_as("cm") for q in xd["measured"]], 20.0, rtol=1e-12)
     assert set(xd["verdict"]) <= {"pass", "fail", "inconclusive"}
-    np.testing.assert_allclose(xd["error"], (xd["predicted"] - 0.20).abs() / 0.20, rtol=1e-12)
+    pred_cm = np.array([q.m_as("cm") for q in xd["predicted"]])
+    np.testing.assert_allclose([q.m_as("cm") for q in xd["abs_error"]], abs(pred_cm - 20.0),
+                               rtol=1e-12)
+    np.testing.assert_allclose([q.m_as("") for q in xd["rel_error"]],
+                               abs(pred_cm - 20.0) / 20.0, rtol=1e-12)
+    assert set(xd["kind"]) == {"relative"}
+    assert all(q.unitless for q in xd["tolerance"])          # a relative tolerance
+    col = xd["predicted"].astype("pint[m]")                  # one metric: a pint-pandas column
+    np.testing.assert_allclose(col.pint.to("cm").pint.magnitude, pred_cm, rtol=1e-12)
     ar = table[table["metric"] == "aspect_ratio"]
-    np.testing.assert_allclose(ar["measured"], 16 / 30, rtol=1e-12)
+    assert all(q.unitless for q in ar["measured"])
+    np.testing.assert_allclose([q.m for q in ar["measured"]], 16 / 30, rtol=1e-12)
     assert set(table[table["metric"] == "h_inf"]["verdict"]) == {"not measured"}
 
 

@@ -94,6 +94,7 @@ def test_console_summary_is_rendered_from_the_model():
                            "1"]
     fails = [line for line in lines if line.strip().startswith("FAIL")]
     assert len(fails) == 1 and "e/far x_d" in fails[0] and "tolerance 0.1" in fails[0]
+    assert "predicted [m] 0.5" in fails[0] and "abs. error [m] 0.2" in fails[0]
 
 
 def test_sections_can_be_added_and_detail_stays_out_of_markdown():
@@ -197,3 +198,30 @@ def test_versions_in_results_json_and_the_report_footer(tmp_path):
     assert f"<footer class='small'><hr>{line}</footer>" in page
     assert page.index("<footer") > page.index("Validation")     # at the end, after the body
     assert md.rstrip().endswith(line)
+
+
+def _kind_rows():
+    return [
+        Row("validation", "e/s", "e", "coulomb", "delta=30", "x_d", 0.5, 0.4, 0.25, 0.1,
+            "fail", "long", "m", True, kind="relative"),
+        Row("validation", "e/s", "e", "coulomb", "delta=30", "x_up", 0.12, 0.1, 0.02, 0.005,
+            "fail", "long", "m", True, kind="absolute"),
+        Row("validation", "e/s", "e", "coulomb", "delta=30", "perimeter_iou", 0.93, math.nan,
+            0.93, 0.8, "pass", "agrees", "", True, kind="at_least"),
+    ]
+
+
+def test_comparison_tables_carry_units_and_both_error_kinds():
+    doc = build_document(_result(_kind_rows()))
+    tables = [b for b in doc.section("compared").blocks if isinstance(b, Table)]
+    assert [t.head[5:10] for t in tables] == [
+        ["predicted [m]", "measured [m]", "abs. error [m]", "rel. error [-]", "tolerance"],
+        ["predicted [-]", "measured [-]", "abs. error [-]", "rel. error [-]", "tolerance"]]
+    xd, xup = tables[0].text_rows()
+    assert xd[5:10] == ["0.5", "0.4", "0.1", "0.25", "relative ≤ 0.1"]
+    assert xup[5:10] == ["0.12", "0.1", "0.02", "0.2", "absolute ≤ 0.005 m"]
+    (iou,) = tables[1].text_rows()
+    assert iou[4:10] == ["perimeter_iou", "0.93", "", "", "", "≥ 0.8"]   # larger is better
+    assert "u_val [m]" in tables[0].head
+    md = render_markdown(doc)
+    assert "| predicted [m] |" in md and "≥ 0.8" in md
