@@ -82,12 +82,15 @@ class Figure:
 @dataclass
 class Section:
     """A titled section of blocks (:class:`Paragraph`, :class:`Table`, :class:`Figure` or a
-    nested :class:`Section`); ``key`` is a stable name for :meth:`Document.section`."""
+    nested :class:`Section`); ``key`` is a stable name for :meth:`Document.section` and the
+    page's anchor; ``collapsed`` folds it in the HTML page (a long list a reader opens on
+    demand)."""
 
     key: str
     title: str
     blocks: list = field(default_factory=list)
     detail: bool = False
+    collapsed: bool = False
 
 
 @dataclass

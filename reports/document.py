@@ -51,6 +51,8 @@ from .blocks import (Document, Figure, Paragraph, Section, Table, cell_text, uni
 from .uncertainty_section import uncertainty_section
 
 TIERS = ("verification", "reproduction", "validation")
+#: A list longer than this many rows (the claims, the edge study) is folded in the page.
+COLLAPSE_ROWS = 12
 # --------------------------------------------------------------------------- building
 def run_counts(result) -> dict:
     """Runs of a harness result: total, served by the cache, computed (the rest) [-] and
@@ -210,6 +212,43 @@ def _validation_table(rows, **kw) -> list:
             for unit, group in unit_groups(rows)]
 
 
+def not_measured_counts(rows) -> Table:
+    """The comparisons without a measurement, counted per experiment: how many cases and
+    comparisons, and which metrics lack data and why."""
+    per: dict = {}
+    for r in rows:
+        e = per.setdefault(r.experiment_id, {"cases": set(), "n": 0, "why": {}})
+        e["cases"].add(r.case_id)
+        e["n"] += 1
+        e["why"].setdefault(r.reason.split(" | ")[0], set()).add(r.metric)
+    return Table(["experiment", "cases", "comparisons", "what is missing"],
+                 [[exp, len(e["cases"]), e["n"],
+                   "; ".join(f"{why} ({', '.join(sorted(ms))})" for why, ms in e["why"].items())]
+                  for exp, e in per.items()])
+
+
+def tier_sentence(tier: str, rows) -> str:
+    """One sentence on a tier: what passed, what failed (the first few by name) and what
+    could not be decided."""
+    if not rows:
+        return f"{tier.capitalize()}: not run."
+    n = {v: [r for r in rows if r.verdict == v] for v in
+         ("pass", "fail", "inconclusive", "not measured", "not yet")}
+    parts = [f"{len(n['pass'])} of {len(rows)} comparisons pass"]
+    if n["fail"]:
+        names = ", ".join(f"{r.case_id} {r.metric}" for r in n["fail"][:3])
+        more = f" and {len(n['fail']) - 3} more" if len(n["fail"]) > 3 else ""
+        gated = sum(r.gated for r in n["fail"])
+        parts.append(f"{len(n['fail'])} fail ({names}{more}; {gated} of them gated)")
+    else:
+        parts.append("none fails")
+    undecided = [f"{len(n['inconclusive'])} inconclusive"] if n["inconclusive"] else []
+    undecided += [f"{len(n[v])} {v}" for v in ("not measured", "not yet") if n[v]]
+    parts.append(("could not be decided: " + ", ".join(undecided)) if undecided
+                 else "every comparison was decided")
+    return f"{tier.capitalize()}: " + "; ".join(parts) + "."
+
+
 def _figs(figures, *keys) -> list:
     return [f for k in keys for f in figures.get(k, [])]
 
@@ -252,7 +291,9 @@ def build_document(result, *, figures=None, meta=None, cost=None, stability=None
                      for t in TIERS])
     doc = Document(title, head, exit_code=verdict["exit_code"], runs=n, verdict=verdict,
                    versions=dict(getattr(result, "versions", None) or {}))
-    doc.sections.append(Section("summary", "Summary", [summary, Paragraph(
+    doc.sections.append(Section("summary", "Summary", [summary, *[
+        Paragraph(tier_sentence(t, [r for r in result.rows if r.tier == t])) for t in TIERS],
+        Paragraph(
         "'not measured' and 'not yet' are never a pass and never gate; 'inconclusive' is "
         "never a pass and gates only when --gate names 'inconclusive'.", note=True)]))
     doc.sections += _gate_sections(result, verdict)
@@ -277,13 +318,21 @@ def build_document(result, *, figures=None, meta=None, cost=None, stability=None
     if "uncertainty_runs" in s:
         doc.sections.append(uncertainty_section(result, figures=bool(figures)))
     if result.claims:
+        verdicts: dict = {}
+        for c in result.claims:
+            v = c.get("verdict") or "no verdict"
+            verdicts[v] = verdicts.get(v, 0) + 1
+        table = Table(["claim", "section", "figure", "metric", "model", "parameters", "scope",
+                       "paper says", "verdict", "ours", "quote"],
+                      [[c["claim_id"], c["section"], c["figure"], c["metric"],
+                        c["friction_model"], c["parameters"], c["scope"], c["stated"],
+                        c.get("verdict", ""), c["ours"], c["quote"]] for c in result.claims],
+                      verdict_col=8)
         doc.sections.append(Section("claims", "The paper's stated comparisons beside ours", [
-            Table(["claim", "section", "figure", "metric", "model", "parameters", "scope",
-                   "paper says", "verdict", "ours", "quote"],
-                  [[c["claim_id"], c["section"], c["figure"], c["metric"], c["friction_model"],
-                    c["parameters"], c["scope"], c["stated"], c.get("verdict", ""), c["ours"],
-                    c["quote"]]
-                   for c in result.claims])]))
+            Paragraph(f"{_plural(len(result.claims), 'claim')} of the paper: "
+                      + ", ".join(f"{k} {v}" for v, k in verdicts.items()) + "."),
+            Section("claims_table", f"All {_plural(len(result.claims), 'claim')}", [table],
+                    collapsed=len(result.claims) > COLLAPSE_ROWS)]))
     if cost:
         doc.sections.append(cost_study_section(cost, (figures or {}).get("cost")))
     if stability:
@@ -308,10 +357,13 @@ def _validation_section(result, figures) -> Section:
                               _validation_table(compared)))
     rest = [r for r in val if r.verdict not in ("pass", "fail", "inconclusive")]
     if rest:
-        sec.blocks.append(Section("not_compared", "Comparisons without a measurement",
-                                  _validation_table(rest), detail=True))
+        sec.blocks.append(Section("not_measured", "Comparisons without a measurement", [
+            not_measured_counts(rest),
+            Section("not_compared", f"All {len(rest)} comparisons without a measurement",
+                    _validation_table(rest), detail=True, collapsed=True)]))
     if result.edge_summary:
-        sec.blocks.append(Section("edge", "Edge threshold sensitivity", [
+        sec.blocks.append(Section("edge", "Edge threshold sensitivity",
+                                  collapsed=len(result.edge_summary) > COLLAPSE_ROWS, blocks=[
             Paragraph("Relative change of each model metric against the default edge (one "
                       "grain diameter), over all cases.", note=True),
             Table(["threshold", "metric", "cases", "median change", "largest |change|"],
@@ -452,6 +504,6 @@ def render_console(doc: Document, named: int = CONSOLE_NAMED) -> str:
 
 
 __all__ = ["Document", "Section", "Paragraph", "Table", "Figure", "cell_text", "run_counts",
-           "unit_label", "tolerance_text", "row_errors",
+           "tolerance_text", "row_errors", "tier_sentence", "not_measured_counts",
            "build_document", "cost_study_section", "stability_study_section",
            "verdict_text", "versions_text", "render_console", "CONSOLE_NAMED"]

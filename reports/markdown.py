@@ -8,6 +8,8 @@ from the input data cannot break a table.
 
 from __future__ import annotations
 
+import re
+
 from .blocks import Document, Figure, Paragraph, Section, Table, cell_text
 from .document import cost_study_section, stability_study_section
 
@@ -35,9 +37,21 @@ def _block(b, level: int) -> list[str]:
     raise TypeError(f"not a report block: {type(b).__name__}")
 
 
+def slug(title: str) -> str:
+    """The anchor a Markdown viewer (GitHub, GitLab, most others) gives a heading: lower
+    case, punctuation dropped, spaces as hyphens."""
+    text = re.sub(r"[^\w\- ]", "", title.strip().lower(), flags=re.UNICODE)
+    return text.replace(" ", "-")
+
+
 def render_markdown(doc: Document) -> str:
-    """The Markdown text of a document (its software versions in a last paragraph)."""
+    """The Markdown text of a document: the header lines, a list of contents linking each
+    top-level section, the sections (less ``detail`` blocks) and the software versions in
+    a last paragraph."""
     lines = [f"# {_md(doc.title)}", ""] + [f"- {_md(k)}: {_md(v)}" for k, v in doc.meta] + [""]
+    shown = [s for s in doc.sections if not s.detail]
+    lines += ["Contents: " + " · ".join(f"[{_md(s.title)}](#{slug(s.title)})" for s in shown),
+              ""]
     for s in doc.sections:
         lines += _block(s, 2)
     if doc.footer:
@@ -60,5 +74,5 @@ def stability_study_markdown(study: dict, *, level: int = 2) -> str:
     return render_sections([stability_study_section(study)], level)
 
 
-__all__ = ["render_markdown", "render_sections", "cost_study_markdown",
+__all__ = ["render_markdown", "slug", "render_sections", "cost_study_markdown",
            "stability_study_markdown"]

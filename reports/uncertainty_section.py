@@ -89,7 +89,8 @@ def uncertainty_section(result, *, figures: bool = True) -> Section:
                       "column lists the inputs whose uncertainty is a default of the "
                       "tolerance file (its reason is in the file)."),
             Table(["case", "prediction", "u_num", "u_input", "observed order", "converged",
-                   "inputs with a default"], rows)], detail=len(rows) > 40))
+                   "inputs with a default"], rows)], detail=len(rows) > 40,
+            collapsed=len(rows) > 40))
         edges = [(c["case_id"], c["edge_study"]) for c in result.cases if c.get("edge_study")]
         if edges:
             sec.blocks.append(Section("edges", "x_d under five edge definitions", [
@@ -103,7 +104,8 @@ def uncertainty_section(result, *, figures: bool = True) -> Section:
                        "u_num [cm]", "converged"],
                       [[cid, name, ", ".join(f"{v * 100:.2f}" for v in g["phi"]), g["kind"],
                         g["observed_order"], _cm(g["u_num"]), g["converged"]]
-                       for cid, st in edges for name, g in st.items()])], detail=True))
+                       for cid, st in edges for name, g in st.items()])], detail=True,
+                collapsed=True))
     return sec
 
 

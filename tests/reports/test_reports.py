@@ -105,8 +105,12 @@ def test_sections_can_be_added_and_detail_stays_out_of_markdown():
     md, page = render_markdown(doc), render_html(doc)
     assert "## Uncertainty budget" in md and "| mass | 0.125 |" in md
     assert "only in html" in page and "only in html" not in md
-    # the not-measured row is an HTML-only detail; the compared rows are in both
-    assert "no front series measured" in page and "no front series measured" not in md
+    # the not-measured rows are counted in both, listed in the HTML page only
+    assert "| e | 1 | 1 | no front series measured (front_rmse) |" in md
+    assert "<td>no front series measured</td>" in page
+    assert "| e/far | e | mu_i | delta_s=22 | front_rmse |" not in md
+    assert "<td>e/far</td><td>e</td><td>mu_i</td><td>delta_s=22</td><td>front_rmse</td>" \
+        in page
     assert "too long" in md
     with pytest.raises(KeyError):
         doc.section("nope")
@@ -225,3 +229,48 @@ def test_comparison_tables_carry_units_and_both_error_kinds():
     assert "u_val [m]" in tables[0].head
     md = render_markdown(doc)
     assert "| predicted [m] |" in md and "≥ 0.8" in md
+
+
+def test_the_page_has_contents_folded_lists_and_a_sentence_per_tier():
+    rows = _rows() + [
+        Row("validation", f"e/s{k}", "e", "coulomb", "delta=30", "h_inf", 0.01, math.nan,
+            math.nan, 0.1, "not measured", "no pin depths measured", "m", False)
+        for k in range(3)]
+    doc = _doc(rows)
+    page = render_html(doc)
+    toc = page[page.index("<nav class='toc'>"):page.index("</nav>")]
+    for key in ("summary", "verification", "validation", "not_measured", "claims"):
+        assert f'href="#{key}"' in toc and f'id="{key}"' in page
+    # four comparisons without a measurement: counted per experiment, listed folded
+    counts = doc.section("not_measured").blocks[0]
+    assert counts.text_rows() == [
+        ["e", "4", "4", "no front series measured (front_rmse); no pin depths measured "
+                        "(h_inf)"]]
+    assert '<details id="not_compared"><summary>All 4 comparisons without a measurement' \
+        in page
+    sentences = [b.text for b in doc.section("summary").blocks if isinstance(b, Paragraph)]
+    assert sentences[:3] == [
+        "Verification: not run.",
+        "Reproduction: 0 of 1 comparisons pass; none fails; could not be decided: 1 not yet.",
+        "Validation: 1 of 6 comparisons pass; 1 fail (e/far x_d; 1 of them gated); could "
+        "not be decided: 4 not measured."]
+
+
+def test_a_figure_of_several_panels_spans_the_page():
+    from slumplab.reports.html import png_size
+
+    with F.style():
+        pngs = []
+        for ncols in (1, 3):
+            fig, axes = F.new_figure(ncols=ncols)
+            for ax in np.atleast_1d(axes):
+                ax.plot([0, 1], [0, 1])
+            pngs.append(F.to_png_base64(fig))
+    (w1, h1), (w3, h3) = png_size(pngs[0]), png_size(pngs[1])
+    assert w3 / h3 > w1 / h1
+    doc = _doc()
+    doc.sections.append(Section("figs", "figs", [ReportFigure("one", pngs[0]),
+                                                 ReportFigure("three", pngs[1])]))
+    page = render_html(doc)
+    assert '<figure><img alt="one"' in page and '<figure class="wide"><img alt="three"' in page
+    assert png_size("AAAA") == (0, 0)
