@@ -91,6 +91,39 @@ class ParsedTable:
     rows: tuple[int, ...]
 
 
+#: A header cell with its unit in brackets, ``x [cm]`` or ``x (cm)``: (name, unit).
+BRACKET_HEADER = re.compile(r"\s*([^\[\]()]*?)\s*[\[(]\s*([^\[\]()]*?)\s*[\])]\s*")
+
+
+def bracket_units(names) -> list[tuple[str, str]] | None:
+    """The (name, unit) pairs of a name row whose cells carry their units in brackets
+    (``x [cm],y [cm]``), or None when no cell does.  A cell without brackets (a text
+    column) has the unit ''."""
+    pairs, any_unit = [], False
+    for cell in names:
+        m = BRACKET_HEADER.fullmatch(cell)
+        if m is None:
+            if "[" in cell or "(" in cell:
+                return None
+            pairs.append((cell.strip(), ""))
+        else:
+            pairs.append((m.group(1), m.group(2)))
+            any_unit = True
+    return pairs if any_unit else None
+
+
+def delimiter_problem(names) -> str | None:
+    """Why a name row is not comma-separated (one cell holding ``;`` or a tab), or None."""
+    if len(names) != 1:
+        return None
+    for sep, what in ((";", "';'"), ("\t", "tab")):
+        if sep in names[0]:
+            return (f"the columns are separated by {what}; slumplab reads comma-separated "
+                    "values: save the file as CSV with ',' between columns and '.' as the "
+                    "decimal point (e.g. 'x,y' then 'cm,cm' then '-10,0')")
+    return None
+
+
 def parse_table(text: str, kind: str, *, filename: str = "<table>",
                 source: str | None = None, check_values: bool = True) -> ParsedTable:
     """Parse two-row-header CSV text into a pint-pandas frame, collecting every problem.
@@ -129,8 +162,25 @@ def parse_table(text: str, kind: str, *, filename: str = "<table>",
         problems.append(Problem(filename, None, None,
                                 "truncated or empty: a table needs a name row, a unit row and data"))
         return ParsedTable(None, problems, notes, ())
-    (name_line, names), (unit_line, units) = records[0], records[1]
-    data = records[2:]
+    why = delimiter_problem(records[0][1])
+    if why is not None:
+        problems.append(Problem(filename, records[0][0], None, why))
+        return ParsedTable(None, problems, notes, ())
+    bracketed = bracket_units(records[0][1])
+    if bracketed is not None:
+        # one header row, 'x [cm],y [cm]': names and units from it, data from the next row
+        name_line = unit_line = records[0][0]
+        names, units = [n for n, _ in bracketed], [u for _, u in bracketed]
+        data = records[1:]
+        if data and all(parse_number(f) is None for f in data[0][1] if f.strip()) \
+                and any(f.strip() for f in data[0][1]):
+            problems.append(Problem(filename, data[0][0], None,
+                                    "units given twice: in brackets in the name row and in a "
+                                    "unit row; keep one of them"))
+            return ParsedTable(None, problems, notes, ())
+    else:
+        (name_line, names), (unit_line, units) = records[0], records[1]
+        data = records[2:]
     if len(names) > MAX_COLUMNS:
         problems.append(Problem(filename, name_line, None,
                                 f"name row has {len(names)} cells; a {kind} table has at most "

@@ -9,7 +9,7 @@ import math
 import pandas as pd
 
 from .columns import quantity_series
-from .csvtable import ParsedTable, number_problem, parse_number, si_problems
+from .csvtable import ParsedTable, bracket_units, number_problem, parse_number, si_problems
 from .nomenclature import COLUMNS
 from .rules import check_table
 from .schema import KINDS, Problem, echo
@@ -26,8 +26,9 @@ def _looks_numeric(fields: list[str]) -> bool:
 
 
 def detect_format(text: str) -> str:
-    """``empty`` for a file without rows, ``digitizer`` when one of its first two rows is
-    numbers only (no unit row), else ``table`` (a two-row header: names, units)."""
+    """``empty`` for a file without rows, ``table`` when its first row carries units in
+    brackets (``x [cm],y [cm]``), ``digitizer`` when one of its first two rows is numbers
+    only (no unit row), else ``table`` (a two-row header: names, units)."""
     rows = []
     for fields in csv.reader(io.StringIO(text, newline="")):
         if fields and any(f.strip() for f in fields):
@@ -36,6 +37,8 @@ def detect_format(text: str) -> str:
             break
     if not rows:
         return "empty"
+    if bracket_units(rows[0]) is not None:
+        return "table"      # one header row with the units in brackets: 'x [cm],y [cm]'
     if any(_looks_numeric(r) for r in rows):
         return "digitizer"
     return "table"

@@ -36,6 +36,17 @@ _SIDECAR_KEYS = {"experiment", "kind", "format", "x_unit", "y_unit", "columns", 
                  "source", "uncertainty"}
 _FORMATS = ("table", "digitizer")
 
+#: The keys the readers below accept, by place (public for :mod:`labdata.dataformat`, which
+#: writes docs/data-format.md from them): ``[experiment]`` (``id`` required), ``[release]``
+#: required and optional, ``[tables.<kind>]`` and a sidecar ``<name>.toml``.
+EXPERIMENT_KEYS = tuple(sorted(_EXPERIMENT_KEYS))
+EXPERIMENT_REQUIRED = ("id",)
+RELEASE_REQUIRED = _RELEASE_REQUIRED
+RELEASE_OPTIONAL = _RELEASE_OPTIONAL
+TABLE_KEYS = tuple(sorted(_TABLE_KEYS))
+SIDECAR_KEYS = tuple(sorted(_SIDECAR_KEYS))
+FORMATS = _FORMATS
+
 
 
 @dataclass

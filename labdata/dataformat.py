@@ -1,0 +1,172 @@
+"""The data format a lab writes, as Markdown: ``docs/data-format.md`` is this module's output.
+
+:func:`data_format_markdown` writes the page from the definitions the readers check
+against: the keys of :mod:`labdata.metadata`, the table kinds of :mod:`labdata.schema` and
+the columns of :mod:`labdata.nomenclature`, so the page cannot drift from the code (a test
+compares the file with the function's output).  Rewrite the file with::
+
+    python -m slumplab.labdata.dataformat docs/data-format.md
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .digitizer import DIGITIZER_COLUMNS
+from .metadata import (EXPERIMENT_KEYS, EXPERIMENT_REQUIRED, FORMATS, METADATA,
+                       RELEASE_OPTIONAL, RELEASE_REQUIRED, SIDECAR_KEYS, TABLE_KEYS)
+from .nomenclature import ANGLE, COLUMNS, PERCENT, QUANTITY, RATIO, TEXT
+from .schema import H0_SOURCES, KINDS, MEASUREMENT_KINDS, UNCERTAINTY_SUFFIX
+
+#: What each key of ``[experiment]``, ``[tables.<kind>]`` and a sidecar means (the release
+#: keys are columns of the releases table and take their text from the nomenclature).
+KEY_TEXT = {
+    "id": "experiment id: letters, digits, `_ . -`, at most 64 characters, unique in the store",
+    "description": "what the experiment is, in a sentence",
+    "source": "where the numbers come from (lab notebook, paper section, figure)",
+    "date": "when it was run, as text (e.g. `2024-05-17`)",
+    "operator": "who ran it",
+    "file": "the table's file name, inside the experiment folder",
+    "format": f"`{FORMATS[0]}` (two header rows) or `{FORMATS[1]}` (a figure digitiser's "
+              "two-column export without a unit row); found from the file when not given",
+    "x_unit": "unit of a digitiser export's first (X axis) column",
+    "y_unit": "unit of a digitiser export's second (Y axis) column",
+    "columns": "canonical names of a digitiser export's two columns (default by kind, below)",
+    "fixed": "constant columns of a digitiser export, e.g. `{ y = \"0 cm\" }` for a profile "
+             "along the centre line",
+    "uncertainty": "one standard uncertainty for the whole table: `\"2 mm\"` (every column of "
+                   "that dimension) or `{ depth = \"1 mm\" }` (named columns)",
+    "experiment": "the experiment id the file belongs to (sidecar of a single file)",
+    "kind": f"the table kind: {', '.join(f'`{k}`' for k in MEASUREMENT_KINDS)}",
+}
+
+
+def _type_of(col) -> str:
+    if col.kind == TEXT:
+        return "string"
+    if col.kind == ANGLE:
+        return "angle"
+    if col.kind == RATIO:
+        return "ratio (dimensionless)"
+    if col.kind == PERCENT:
+        return "percent (dimensionless)"
+    return col.dimensionality
+
+
+def _unit_of(col) -> str:
+    return f"`{col.unit}`" if col.kind in (QUANTITY, ANGLE, PERCENT) else \
+        ("`dimensionless`" if col.kind == RATIO else "")
+
+
+def _table(head, rows) -> list[str]:
+    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            + ["| " + " | ".join(r) + " |" for r in rows] + [""])
+
+
+#: The TOML type of each key that is not a string.
+KEY_TYPE = {"columns": "array of two strings", "fixed": "inline table of quantity strings",
+            "uncertainty": "quantity string, or inline table of them by column"}
+
+
+def _key_rows(keys, required) -> list[list[str]]:
+    return [[f"`{k}`", "required" if k in required else "optional", KEY_TYPE.get(k, "string"),
+             KEY_TEXT[k]] for k in keys]
+
+
+def data_format_markdown() -> str:
+    """The data-format page (Markdown), written from the readers' own definitions.
+
+    Returns
+    -------
+    str
+        The text of ``docs/data-format.md``.
+    """
+    out = ["# The data format of an experiment folder", "",
+           "<!-- Written by slumplab.labdata.dataformat from the definitions the readers "
+           "check against; do not edit by hand: python -m slumplab.labdata.dataformat "
+           "docs/data-format.md -->", "",
+           f"An experiment folder holds `{METADATA}` and the tables it names; "
+           "`slumplab ingest FOLDER --store DIR` checks every file first and writes nothing "
+           "unless all is valid. `examples/lab-minimal/` is a complete folder (a synthetic "
+           "twin, not a lab measurement).", "",
+           "## Coordinates", "",
+           "Positions are on the inclined plane, with the origin on the release axis (the "
+           "centre of the release tube):", "",
+           f"- `x`: {COLUMNS['x'].description}, positive down slope.",
+           f"- `y`: {COLUMNS['y'].description}, across the slope, in the plane; a "
+           "release's deposit is symmetric about y = 0.",
+           f"- `depth`: {COLUMNS['depth'].description}.",
+           f"- `t`: {COLUMNS['t'].description}.", "",
+           f"## {METADATA}", "",
+           "Every quantity is a string holding a number and its unit (`mass = \"0.5 kg\"`, "
+           "`slope = \"10 deg\"`); a bare number is refused.  Any unit of the right "
+           "dimension is accepted; the unit column gives the unit slumplab stores.", "",
+           "### [experiment]", ""]
+    out += _table(["key", "", "type", "meaning"],
+                  _key_rows(EXPERIMENT_KEYS, EXPERIMENT_REQUIRED))
+    out += ["### [release]", ""]
+    rows = []
+    for k in RELEASE_REQUIRED + RELEASE_OPTIONAL:
+        col = COLUMNS[k]
+        text = col.description
+        if k == "h0_source":
+            text = f"which initial height a run uses: {', '.join(f'`{s}`' for s in H0_SOURCES)}"
+        rows.append([f"`{k}`", "required" if k in RELEASE_REQUIRED else "optional",
+                     _type_of(col), _unit_of(col), text])
+    out += _table(["key", "", "type", "stored unit", "meaning"], rows)
+    out += ["### [tables]", "",
+            "One entry per measurement table: `perimeter = \"perimeter.csv\"`, or a table of "
+            "options:", ""]
+    out += _table(["key", "", "type", "meaning"], _key_rows(TABLE_KEYS, ("file",)))
+    out += ["## Tables", "",
+            "CSV, comma-separated, `.` as the decimal point, ASCII digits, with two header "
+            "rows: the column names, then each column's unit (empty for a text column).  A "
+            "header such as `x [cm]` is read as the name `x` with the unit `cm`.  Numbers must "
+            "be finite once converted to SI.", "",
+            "```", "x,y", "cm,cm", "-10,0", "0,-8", "20,0", "0,8", "-10,0", "```", ""]
+    for kind in MEASUREMENT_KINDS:
+        spec = KINDS[kind]
+        out += [f"### {kind}: {spec.description}", ""]
+        rows = []
+        for c in spec.columns:
+            col = COLUMNS[c]
+            need = "required" if c in spec.required else "optional"
+            rows.append([f"`{c}`", need, _type_of(col), _unit_of(col), col.description])
+        out += _table(["column", "", "dimension", "stored unit", "meaning"], rows)
+    out += ["### Uncertainty columns", "",
+            f"A column `<name>{UNCERTAINTY_SUFFIX}` holds the standard uncertainty of the "
+            "column `<name>` in each row: same dimension, ≥ 0, no empty cells.  Or state one "
+            "value for a whole table with `uncertainty` (above, or in a sidecar), not both in "
+            "one table.  No statement means *not stated*, never zero.", "",
+            "## A single file and its sidecar", "",
+            "`slumplab ingest FILE.csv --store DIR` adds one table to an existing "
+            "experiment; a sidecar `FILE.toml` beside it gives what the command line would:", ""]
+    out += _table(["key", "type", "meaning"],
+                  [[f"`{k}`", KEY_TYPE.get(k, "string"), KEY_TEXT[k]] for k in SIDECAR_KEYS])
+    out += ["A figure digitiser's export (WebPlotDigitizer and similar) has two numeric "
+            "columns and no unit row; its sidecar (or `--x-unit`, `--y-unit`) names the units. "
+            "Default columns by kind:", ""]
+    out += _table(["kind", "X column", "Y column"],
+                  [[k, f"`{x}`", f"`{y}`"] for k, (x, y) in DIGITIZER_COLUMNS.items()])
+    out += ["```toml", 'experiment = "lab-2024-001"', 'kind = "perimeter"',
+            'x_unit = "cm"', 'y_unit = "cm"', "```"]
+    return "\n".join(out) + "\n"
+
+
+def main(argv=None) -> int:
+    """Write the page to the path given (default: standard output)."""
+    argv = sys.argv[1:] if argv is None else argv
+    text = data_format_markdown()
+    if argv:
+        Path(argv[0]).write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+
+
+__all__ = ["KEY_TEXT", "KEY_TYPE", "data_format_markdown", "main"]
