@@ -19,6 +19,7 @@ _EXPORTS: dict[str, str] = {
     for name in ("scene", "coulomb", "mu_i", "frictionless", "simulate", "open_store",
                  "validate", "Run", "InputError", "PaperDefaultsWarning")
 }
+_EXPORTS["NoArrestWarning"] = "slumplab.model"
 
 __all__ = ["__version__", *_EXPORTS]
 

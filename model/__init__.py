@@ -18,10 +18,12 @@ from .scene import (  # noqa: E402
     cylinder_height,
     paper_scene,
 )
+from .arrest import NoArrestWarning, no_arrest_reason, warn_if_no_arrest  # noqa: E402
 from .solver import STATUSES, SimulationResult, compile_kernels, compile_variants, simulate  # noqa: E402
 
 __all__ = [
     "CFL_LIMIT", "Box", "Cone", "Coulomb", "Cylinder", "Frictionless", "MuI", "Outputs",
     "Scene", "cylinder_height", "paper_scene", "STATUSES", "SimulationResult",
-    "compile_kernels", "compile_variants", "simulate",
+    "compile_kernels", "compile_variants", "simulate", "NoArrestWarning", "no_arrest_reason",
+    "warn_if_no_arrest",
 ]

@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from slumplab._version import __version__
+from .arrest import no_arrest_reason
 from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
 from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene
@@ -493,6 +494,12 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
         reason = f"domain_limit: {limit_reason} at t = {t:.4g} s"
     else:
         reason = _DESCRIPTIONS[status]
+        if status == TIME_LIMIT:
+            why = no_arrest_reason(scene.slope, scene.friction)
+            reason = (f"not arrested: material still moving at the scene's time limit t_max = "
+                      f"{scene.t_max:.4g} s; "
+                      + (why if why else "a longer t_max (simulate --t-max) lets it run on "
+                         "to rest"))
         if status == OUTFLOW:
             reason += f" ({outflow:.3e} m^3 by t = {t:.4g} s)"
     front_out = None

@@ -20,7 +20,8 @@ import re
 from dataclasses import dataclass, field
 
 from slumplab.model import paper
-from slumplab.model import Coulomb, MuI, Outputs, Scene, paper_scene
+from slumplab.model import (Coulomb, MuI, Outputs, Scene, no_arrest_reason, paper_scene,
+                            warn_if_no_arrest)
 
 from .units import (ReleaseSI, UnitInputError, friction_rows_si, measurements_si,
                     parse_length, release_si)
@@ -317,7 +318,35 @@ def build_cases(store, resolution: Resolution, selection: str = "default",
             sets += table
         for ps in sets:
             cases.append(Case(rel, ps, resolution, measured))
+            warn_if_no_arrest(rel.slope, ps.friction(),
+                              f"{rel.experiment_id} with {ps.set_id}", stacklevel=2)
     return cases
+
+
+def release_arrest_warning(store, exp_id: str) -> str | None:
+    """A warning when no friction parameter set of the store (Table II and the best fits)
+    can stop the release of ``exp_id``: its slope is at or above each set's friction angle
+    (Coulomb delta, mu(I) delta_2).  None when one of them can.
+
+    Parameters
+    ----------
+    store : slumplab.labdata.store.Store
+    exp_id : str
+
+    Returns
+    -------
+    str or None
+        The sentence, naming the slope and the largest friction angle [degree].
+    """
+    rel = load_experiments(store, [exp_id])[0][0]
+    sets = table_ii_sets(store) + list(best_fit_sets(store).values())
+    if not sets or any(no_arrest_reason(rel.slope, ps.friction()) is None for ps in sets):
+        return None
+    top = max(ps.delta if ps.friction_model == "coulomb" else ps.delta_2 for ps in sets)
+    return (f"{exp_id}: slope {math.degrees(rel.slope):.4g} deg is at or above the friction "
+            f"angle of every parameter set in the store (the largest, Coulomb delta or mu(I) "
+            f"delta_2, is {math.degrees(top):.4g} deg): no model run of it will stop, so its "
+            "deposit cannot be compared; check the slope, or calibrate a friction law for it")
 
 
 __all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "DEFAULT_ORDER", "ORDERS",

@@ -19,7 +19,7 @@ from slumplab.model import paper
 from slumplab.labdata.safetoml import TOMLError, load_toml
 from slumplab.labdata.units import parse_quantity
 from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, Scene, cylinder_height,
-                            paper_scene)
+                            paper_scene, warn_if_no_arrest)
 from slumplab.model.scene import MAX_DEPTH, MEMORY_LIMIT_BYTES, ORDERS
 
 from .units import si as _si
@@ -294,7 +294,7 @@ class SceneRequest:
                                   f"{', '.join(map(str, ORDERS))}, got {o['order']!r}")
         scene_fields.setdefault("order", int(order))
         try:
-            return paper_scene(
+            scene = paper_scene(
                 h0, slope, friction, r0=r0,
                 grain_diameter=_positive("grain", o["grain"], cli=cli), dx=dx, nx=nx, ny=ny,
                 release_x=release_x, t_max=_positive("t_max", o["t_max"], cli=cli), cfl=cfl,
@@ -302,6 +302,8 @@ class SceneRequest:
             )
         except ValueError as exc:
             raise SceneInputError(str(exc)) from None
+        warn_if_no_arrest(scene.slope, scene.friction, stacklevel=2)
+        return scene
 
 
 def read_scene_toml(path: str | Path) -> dict:

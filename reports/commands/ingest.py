@@ -81,6 +81,22 @@ def run(args) -> int:
     print(f"{verb} experiment {result.experiment_id} in {result.store}: {', '.join(what)}")
     for note in result.notes:
         print(f"  note: {note}")
+    _warn_no_arrest(result)
     if result.history is not None:
         print(f"  previous version kept in {result.history}")
     return 0
+
+
+def _warn_no_arrest(result) -> None:
+    """Warn when no friction parameter set of the store can stop the release just added."""
+    if not result.release:
+        return
+    import warnings
+
+    from slumplab.labdata.store import open_store
+    from slumplab.model import NoArrestWarning
+    from slumplab.validation.cases import release_arrest_warning
+
+    why = release_arrest_warning(open_store(result.store), result.experiment_id)
+    if why is not None:
+        warnings.warn(why, NoArrestWarning, stacklevel=2)
