@@ -334,7 +334,14 @@ def _embed(a: np.ndarray, shape: tuple, at: tuple) -> np.ndarray:
     return out
 
 
-def simulate(scene: Scene, initial: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> SimulationResult:
+#: Steps between two calls of a run's ``progress`` callback (the compiled loop returns to
+#: Python that often; the state it continues from is the one it stopped at, so the result
+#: is the same with or without a callback).
+PROGRESS_STEPS = 500
+
+
+def simulate(scene: Scene, initial: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+             progress=None) -> SimulationResult:
     """Run a scene from its release (or from a given state) until it ends.
 
     Parameters
@@ -344,6 +351,9 @@ def simulate(scene: Scene, initial: tuple[np.ndarray, np.ndarray, np.ndarray] | 
     initial : tuple of numpy.ndarray, optional
         ``(h [m], hu, hv [m^2 s^-1])`` of shape ``(nx, ny)`` to start from instead of the
         scene's releases (e.g. to continue an arrested deposit).
+    progress : callable, optional
+        Called as ``progress(t, t_max, steps)`` (times in s) every :data:`PROGRESS_STEPS`
+        steps or so, e.g. to show a long run's progress.
 
     Returns
     -------
@@ -354,10 +364,10 @@ def simulate(scene: Scene, initial: tuple[np.ndarray, np.ndarray, np.ndarray] | 
         state is copied, cell for cell, into a larger grid); a grid that would outgrow
         ``scene.max_cells`` ends the run with status "domain_limit", never a crash.
     """
-    return _run(scene, initial)
+    return _run(scene, initial, progress=progress)
 
 
-def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
+def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> SimulationResult:
     t_compile = time.perf_counter()
     run, max_speed = ks.get_kernels(*kernel_flags(scene))
     p = kernel_parameters(scene)
@@ -445,10 +455,12 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
                 snap_times.pop(0)
             t_end = snap_times[0] if snap_times else scene.t_max
             front_j = min(int(scene.origin[1] / scene.dx) + off[1], h.shape[1] - 1)
+            step_limit = (scene.max_steps if progress is None
+                          else min(scene.max_steps, steps + PROGRESS_STEPS))
             (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cu, out, nfront, bad_i, bad_j,
              dt_last, redone) = run(
                 h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps,
-                scene.max_steps, p, scene.stop_on_arrest, scene.stop_on_outflow, front_j,
+                step_limit, p, scene.stop_on_arrest, scene.stop_on_outflow, front_j,
                 scene.front_threshold, front, nfront, numba.get_num_threads(), serial_below,
                 margin,
             )
@@ -477,8 +489,10 @@ def _run(scene: Scene, initial, compile_only: bool = False) -> SimulationResult:
                     "y_m": float((bad_j - off[1] + 0.5) * scene.dx - scene.origin[1]),
                     "depth": float(h[bad_i, bad_j]),
                 }
-            elif code == ks.RUN_MAX_STEPS:
+            elif code == ks.RUN_MAX_STEPS and steps >= scene.max_steps:
                 status = MAX_STEPS
+            elif code == ks.RUN_MAX_STEPS:
+                progress(t, scene.t_max, steps)
             elif code == ks.RUN_T_END and t >= scene.t_max:
                 status = TIME_LIMIT
     finally:

@@ -110,7 +110,7 @@ def run(args) -> int:
             out = prepare_output(args.out, "simulate")         # before the run: fail fast
         except OutputFolderError as exc:
             raise UsageError(f"--out: {exc}") from None
-    result = simulate(scene)
+    result = simulate(scene, progress=Progress())
     summary = _summary(result, h_edge)
     summary["defaults_used"] = request.defaults_used
     if out is not None:
@@ -124,6 +124,30 @@ def run(args) -> int:
     else:
         _print(result, summary)
     return 0 if result.status != "failed" else 1
+
+
+class Progress:
+    """Prints a run's simulated time on stderr once it has run for :attr:`after` seconds of
+    wall time, then every :attr:`every` seconds (a short run prints nothing)."""
+
+    after = 3.0
+    every = 5.0
+
+    def __init__(self):
+        import time
+        self._clock = time.perf_counter
+        self._start = self._clock()
+        self._last = None
+
+    def __call__(self, t: float, t_max: float, steps: int) -> None:
+        import sys
+        now = self._clock()
+        if now - self._start < self.after or (self._last is not None
+                                              and now - self._last < self.every):
+            return
+        self._last = now
+        print(f"slumplab simulate: t = {t:.3g} s of t_max = {t_max:.3g} s, {steps} steps, "
+              f"{now - self._start:.0f} s", file=sys.stderr, flush=True)
 
 
 def _finite(obj):

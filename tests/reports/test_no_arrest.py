@@ -91,3 +91,26 @@ def test_validate_warns_for_each_case_that_cannot_stop(tmp_path):
                   or (c.params.friction_model == "mu_i"
                       and c.params.delta_2 < math.radians(31)))
     assert len(want) == 2 + 9 and msgs == want
+
+
+def test_progress_leaves_the_result_unchanged_and_simulate_shows_it(capsys, monkeypatch):
+    import numpy as np
+
+    from slumplab.model import simulate, solver
+    from slumplab.reports.commands import simulate as cmd
+    from slumplab.validation.scenes import SceneRequest
+
+    scene = SceneRequest({"slope": "10deg", "dx": "20mm", "nx": 100, "ny": 60,
+                          "order": 1}).scene()
+    monkeypatch.setattr(solver, "PROGRESS_STEPS", 10)     # a short run: stop often
+    seen = []
+    plain, watched = simulate(scene), simulate(scene, progress=lambda *a: seen.append(a))
+    assert seen and all(0 < t <= t_max for t, t_max, _ in seen)
+    assert watched.status == plain.status == "arrested" and watched.steps == plain.steps
+    np.testing.assert_array_equal(watched.h, plain.h)
+    monkeypatch.setattr(cmd.Progress, "after", 0.0)
+    monkeypatch.setattr(cmd.Progress, "every", 0.0)
+    assert main(["simulate", "--slope", "10deg", "--dx", "20mm", "--nx", "100", "--ny", "60",
+                 "--order", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "slumplab simulate: t = " in err and "of t_max = 30 s" in err
