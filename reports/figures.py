@@ -21,12 +21,24 @@ from concurrent.futures.process import BrokenProcessPool
 import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.layout_engine import PlaceHolderLayoutEngine as PlacedEngine
+
+from cycler import cycler
+
+#: Line colours and styles: the ten colours of ``tab10`` solid, then dashed, dotted and
+#: dash-dotted, so that up to 40 lines of one plot are told apart.
+LINE_CYCLE = (cycler(linestyle=["-", "--", ":", "-."])
+              * cycler(color=list(matplotlib.colormaps["tab10"].colors)))
 
 _STYLE = {
     "figure.dpi": 100, "savefig.dpi": 100, "font.size": 9, "axes.titlesize": 9,
     "axes.labelsize": 9, "legend.fontsize": 7, "axes.grid": True, "grid.alpha": 0.3,
-    "lines.linewidth": 1.2,
+    "lines.linewidth": 1.2, "axes.prop_cycle": LINE_CYCLE,
 }
+
+#: The colour of each verdict in :func:`verdict_heatmap` (the report's table colours).
+VERDICT_COLOURS = {"pass": "#4caf50", "inconclusive": "#ffb300", "fail": "#e53935",
+                   "not measured": "#d9d9d9"}
 
 
 @contextlib.contextmanager
@@ -54,7 +66,7 @@ def deposit_contours(h, x, y, *, levels=None, perimeter=None, model_outline=None
     x, y : numpy.ndarray
         Cell-centre coordinates from the release axis [m].
     levels : sequence of float, optional
-        Contour depths [m] (default every 5 mm up to the maximum).
+        Contour depths [m] (default :func:`round_levels`: 1, 2 or 5 times a power of ten).
     perimeter : numpy.ndarray, optional
         Measured perimeter (n, 2) [m].
     model_outline : numpy.ndarray, optional
@@ -64,8 +76,7 @@ def deposit_contours(h, x, y, *, levels=None, perimeter=None, model_outline=None
     h = np.asarray(h)
     hmax = float(h.max()) if h.size else 0.0
     if levels is None:
-        step = 5e-3 if hmax > 0.01 else max(hmax / 5, 1e-4)
-        levels = np.arange(step, hmax + step / 2, step) if hmax > 0 else []
+        levels = round_levels(hmax)
     wet = np.nonzero(h.max(axis=1) > 0)[0], np.nonzero(h.max(axis=0) > 0)[0]
     if len(levels):
         cs = ax.contour(x * 100, y * 100, h.T * 1000, levels=np.asarray(levels) * 1000,
@@ -242,6 +253,96 @@ def error_heatmap(matrix, row_labels, col_labels, *, ax=None,
     return ax
 
 
+def verdict_heatmap(verdicts, row_labels, col_labels, *, ax=None,
+                    title="verdict per experiment and parameter set"):
+    """Each experiment's verdict (rows) for each parameter set (columns), coloured by
+    :data:`VERDICT_COLOURS`: the worst of the cell's comparisons (fail, inconclusive, pass),
+    grey where nothing was measured, blank where the pair was not run.
+
+    Parameters
+    ----------
+    verdicts : list of list of str or None
+        (n_rows, n_cols) verdicts.
+    row_labels, col_labels : list of str
+    """
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    names = list(VERDICT_COLOURS)
+    codes = np.array([[names.index(v) if v in names else np.nan for v in row]
+                      for row in verdicts], dtype=float).reshape(len(row_labels),
+                                                                 len(col_labels))
+    ax = axes_or_new(ax, figsize=(max(4.0, 0.45 * len(col_labels) + 2),
+                                  max(2.5, 0.3 * len(row_labels) + 1.5)))
+    if codes.size == 0 or not np.isfinite(codes).any():
+        ax.text(0.5, 0.5, "no comparisons", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        ax.set_title(title)
+        return ax
+    ax.imshow(np.ma.masked_invalid(codes), cmap=ListedColormap(list(VERDICT_COLOURS.values())),
+              vmin=-0.5, vmax=len(names) - 0.5, aspect="auto", interpolation="nearest")
+    ax.set_xticks(range(len(col_labels)))
+    ax.set_xticklabels(col_labels, rotation=60, ha="right", fontsize=6)
+    ax.set_yticks(range(len(row_labels)))
+    ax.set_yticklabels(row_labels, fontsize=6)
+    ax.grid(False)
+    present = {names[int(c)] for c in codes[np.isfinite(codes)]}
+    ax.legend(handles=[Patch(color=c, label=v) for v, c in VERDICT_COLOURS.items()
+                       if v in present], loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              fontsize=7, frameon=False)
+    ax.set_title(title)
+    return ax
+
+
+def cross_slope_pins(profiles, pins, *, ax=None, title=""):
+    """Depth across the slope against the pins of a cross-slope transect.
+
+    Parameters
+    ----------
+    profiles : list of (label, numpy.ndarray, numpy.ndarray)
+        Depth [m] along y [m] of each run, at the transect's x.
+    pins : numpy.ndarray
+        (n, 3) x, y, depth [m] of the transect's pins.
+    """
+    ax = axes_or_new(ax)
+    for label, y, prof in profiles:
+        ax.plot(np.asarray(y) * 100, np.asarray(prof) * 1000, label=label)
+    p = np.asarray(pins)
+    if len(p):
+        ax.plot(p[:, 1] * 100, p[:, 2] * 1000, "s", mfc="none", color="k", ms=4, label="pins")
+        ax.set_xlim(p[:, 1].min() * 100 - 5, p[:, 1].max() * 100 + 5)
+    ax.set_xlabel("y across [cm]")
+    ax.set_ylabel("depth [mm]")
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="upper right")
+    return ax
+
+
+def round_levels(hmax: float, n: int = 8) -> np.ndarray:
+    """Contour depths at round values (1, 2 or 5 times a power of ten) below ``hmax``.
+
+    Parameters
+    ----------
+    hmax : float
+        Largest depth [m].
+    n : int
+        About how many levels.
+
+    Returns
+    -------
+    numpy.ndarray
+        Levels [m] from the first step up to ``hmax``; empty when ``hmax`` <= 0.
+    """
+    if not hmax > 0:
+        return np.zeros(0)
+    raw = hmax / n
+    mag = 10.0 ** math.floor(math.log10(raw))
+    step = next(m * mag for m in (1, 2, 5, 10) if m * mag >= raw)
+    k = np.arange(1, int(math.floor(hmax / step + 1e-9)) + 1)
+    return np.round(k * step, 12)
+
+
 def scaling_plot(xs, ys, *, labels=None, fit=None, ax=None, xlabel="", ylabel="", title=""):
     """Log-log scatter of a Section V scaling with its fitted power law.
 
@@ -323,10 +424,25 @@ def error_vs_time(points, *, pareto=None, tolerance=None, ax=None, metric="", ti
     return ax
 
 
+class PlacedLayout(PlacedEngine):
+    """The layout of a figure already laid out by its engine, kept as it is."""
+
+    def __init__(self):
+        super().__init__(adjust_compatible=False, colorbar_gridspec=False)
+
+
 def to_png_base64(fig) -> str:
-    """A figure as base64 PNG text."""
+    """A figure as base64 PNG text: the whole canvas of a figure with a layout engine
+    (:func:`new_figure`'s keeps every artist on it), else cropped to what is drawn."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", bbox_inches="tight")
+    engine = fig.get_layout_engine()
+    laid_out = engine is not None
+    if laid_out and not isinstance(engine, PlacedLayout):
+        # lay out once (without rasterising) and keep that placement, so that every
+        # rendering of the figure, here or in a forked process, gives the same bytes
+        fig.draw_without_rendering()
+        fig.set_layout_engine(PlacedLayout())
+    fig.savefig(buf, format="png", bbox_inches=None if laid_out else "tight")
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
@@ -374,12 +490,14 @@ def render_png_base64(figs, processes: int | None = None) -> list[str]:
 
 
 def new_figure(ncols=1, figsize=None):
-    """A figure and its axes (use inside :func:`style`)."""
-    fig = Figure(figsize=figsize or (5.0 * ncols, 3.6))
+    """A figure and its axes (use inside :func:`style`), laid out by matplotlib's
+    constrained layout engine so that labels, titles and legends stay on the canvas."""
+    fig = Figure(figsize=figsize or (5.0 * ncols, 3.6), layout="constrained")
     axes = fig.subplots(1, ncols)
     return fig, axes
 
 
 __all__ = ["style", "deposit_contours", "centreline_profile", "front_series", "runout_vs_mass",
            "aspect_vs_slope", "error_heatmap", "scaling_plot", "to_png_base64", "render_png_base64",
-           "new_figure", "error_vs_time"]
+           "new_figure", "error_vs_time", "verdict_heatmap", "cross_slope_pins", "round_levels",
+           "LINE_CYCLE", "VERDICT_COLOURS"]

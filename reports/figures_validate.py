@@ -57,23 +57,52 @@ def _experiment_figures(result, eid, infos, figs) -> None:
         f"{eid}, {info['label']} ({info['params']}): depth contours [mm]"
         + (", measured perimeter in red" if "perimeter" in meas else " (no perimeter measured)"),
         fig))
-    profs = []
-    for i in infos[:MAX_CURVES]:
-        r = _ok(result, i)
-        if r is not None:
-            profs.append((i["label"], r.h[:, int(np.argmin(np.abs(r.y)))], r.x))
-    fig, ax = F.new_figure()
-    F.centreline_profile(rec.x, profs, pins=meas.get("profile"), ax=ax, title=eid)
+    runs = [(i, r) for i in infos if (r := _ok(result, i)) is not None]
+    drawn = runs[:MAX_CURVES]
+    subset = shown_text(len(drawn), len(runs))
+    pins = meas.get("profile")
+    centre, cross = split_pins(pins)
+    profs = [(i["label"], r.h[:, int(np.argmin(np.abs(r.y)))], r.x) for i, r in drawn]
+    fig, axes = F.new_figure(2 if len(cross) else 1)
+    ax = axes[0] if len(cross) else axes
+    F.centreline_profile(rec.x, profs, pins=centre, ax=ax, title=f"{eid}: centre line{subset}")
+    if len(cross):
+        xc = float(np.median(cross[:, 0]))
+        F.cross_slope_pins([(i["label"], r.y, r.h[int(np.argmin(np.abs(r.x - xc))), :])
+                            for i, r in drawn], cross, ax=axes[1],
+                           title=f"across the slope at x = {xc * 100:.3g} cm")
     figs["profiles"].append(_figure(
-        f"{eid}: centre-line profiles" + ("" if "profile" in meas else " (no pins measured)"),
-        fig))
+        f"{eid}: centre-line profiles" + ("" if "profile" in meas else " (no pins measured)")
+        + (", cross-slope pins against y" if len(cross) else "") + subset, fig))
     if "front" in meas:
         fr = [(i["label"], r.front) for i in infos
               if (r := result.judged.get(i["case_id"]) or result.records.get(i["case_id"]))
               is not None and r.front is not None]
+        subset = shown_text(min(len(fr), MAX_CURVES), len(fr))
         fig, ax = F.new_figure()
-        F.front_series(fr[:MAX_CURVES], lab=meas["front"], ax=ax, title=eid)
-        figs["fronts"].append(_figure(f"{eid}: front position against time (Fig. 14)", fig))
+        F.front_series(fr[:MAX_CURVES], lab=meas["front"], ax=ax, title=f"{eid}{subset}")
+        figs["fronts"].append(_figure(f"{eid}: front position against time (Fig. 14)"
+                                      + subset, fig))
+
+
+#: Pins within this distance of the centre line y = 0 [m] are drawn against x; the others,
+#: a cross-slope transect, against y.
+CENTRE_LINE_TOLERANCE = 5e-3
+
+
+def split_pins(pins) -> tuple:
+    """(centre-line pins, cross-slope pins) of an (n, 3) x, y, depth [m] array; two empty
+    (0, 3) arrays when there are no pins."""
+    if pins is None or not len(pins):
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    p = np.asarray(pins, dtype=float)
+    on = np.abs(p[:, 1]) <= CENTRE_LINE_TOLERANCE
+    return p[on], p[~on]
+
+
+def shown_text(shown: int, total: int) -> str:
+    """``" (8 of 16 parameter sets shown)"`` when a figure shows a subset, else ''."""
+    return f" ({shown} of {total} parameter sets shown)" if shown < total else ""
 
 
 def _trend_figures(by_exp, grain) -> list[tuple]:
@@ -131,13 +160,36 @@ def _scaling_figures(result) -> list[tuple]:
                     "their fitted power laws", fig)]
 
 
-def _heatmap(result) -> tuple:
-    em = result.error_matrix
-    values = np.array(em["values"], dtype=float) if em.get("values") else np.zeros((0, 0))
-    fig, ax = F.new_figure()
-    F.error_heatmap(values, em.get("experiments", []), em.get("sets", []), ax=ax)
-    return _figure("largest |error|/tolerance per experiment and parameter set (above 1 "
-                   "fails; blank: not compared)", fig)
+#: The verdict of a cell of several comparisons: the first of these that any of them has.
+VERDICT_ORDER = ("fail", "inconclusive", "pass", "not measured")
+
+
+def verdict_matrix(rows) -> tuple[list, list, list]:
+    """(experiments, parameter sets, verdicts) of the validation rows: each cell the worst
+    verdict (:data:`VERDICT_ORDER`) of that experiment's comparisons with that set, None
+    where the pair was not run."""
+    cells: dict = {}
+    for r in rows:
+        if r.tier != "validation" or r.verdict not in VERDICT_ORDER:
+            continue
+        key = (r.experiment_id, r.case_id.rsplit("/", 1)[-1])
+        cells.setdefault(key, set()).add(r.verdict)
+    exps = list(dict.fromkeys(e for e, _ in cells))
+    sets = list(dict.fromkeys(s for _, s in cells))
+    grid = [[next((v for v in VERDICT_ORDER if v in cells.get((e, s), ())), None)
+             for s in sets] for e in exps]
+    return exps, sets, grid
+
+
+def _heatmap(result) -> list:
+    exps, sets, grid = verdict_matrix(result.rows)
+    if not any(v in ("pass", "fail", "inconclusive") for row in grid for v in row):
+        return []       # nothing measured: the report counts the rows instead
+    fig, ax = F.new_figure(figsize=(max(5.0, 0.3 * len(sets) + 3.5),
+                                    max(2.5, 0.25 * len(exps) + 1.8)))
+    F.verdict_heatmap(grid, exps, sets, ax=ax)
+    return [_figure("verdict per experiment and parameter set (the worst of its comparisons: "
+                    "fail, inconclusive, pass; grey: not measured; blank: not run)", fig)]
 
 
 def cost_study_figures(study: dict) -> list:
@@ -200,10 +252,11 @@ def build_figures(result) -> dict:
             figs["trends"] += _trend_figures(by_exp, grain)
         figs["scaling"] += _scaling_figures(result)
         figs["reproduction"] += reproduction_drafts(result)
-        figs["heatmap"].append(_heatmap(result))
+        figs["heatmap"] += _heatmap(result)
     drafts = [d for k in KEYS for d in figs[k]]
     pngs = iter(F.render_png_base64([fig for _, fig in drafts]))
     return {k: [Figure(caption, next(pngs)) for caption, _ in figs[k]] for k in KEYS}
 
 
-__all__ = ["KEYS", "build_figures"]
+__all__ = ["KEYS", "build_figures", "verdict_matrix", "split_pins", "shown_text",
+           "CENTRE_LINE_TOLERANCE", "VERDICT_ORDER"]

@@ -202,30 +202,57 @@ def _save(result, summary: dict, out: Path) -> None:
 
 
 def _contour_png(result, path: Path) -> None:
-    import matplotlib
+    fig = deposit_figure(result)
+    if fig is not None:
+        fig.savefig(path, format="png")
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def deposit_figure(result):
+    """The deposit's depth contours at round levels, the scene in the title (a
+    :class:`matplotlib.figure.Figure`), or None when no material is left on the plane."""
+    from matplotlib.figure import Figure
+
+    from ..figures import round_levels
 
     h = result.h
     wet = np.argwhere(h > 0)
     if not len(wet):  # everything left the plane: no map to draw
-        return
+        return None
     i0, j0 = np.maximum(wet.min(axis=0) - 4, 0)
     i1, j1 = np.minimum(wet.max(axis=0) + 5, h.shape)
     x, y = result.x[i0:i1], result.y[j0:j1]
-    with plt.rc_context({"figure.dpi": 110}):
-        fig, ax = plt.subplots(figsize=(6, 4.5))
-        step = max(1e-3, float(h.max()) / 20)  # 1 mm, or 20 levels for a deep deposit
-        levels = np.arange(step, max(h.max(), 2 * step) + step, step)
-        cs = ax.contour(x * 100, y * 100, h[i0:i1, j0:j1].T * 1000, levels=levels * 1000,
-                        linewidths=0.7, cmap="viridis")
-        fig.colorbar(cs, ax=ax, label="depth [mm]")
-        ax.set_aspect("equal")
-        ax.set_xlabel("x, down-slope from the release axis [cm]")
-        ax.set_ylabel("y, across [cm]")
-        ax.set_title(f"final deposit ({result.status}), contour interval {step * 1000:.3g} mm")
-        try:
-            fig.savefig(path, format="png")
-        finally:
-            plt.close(fig)
+    fig = Figure(figsize=(6, 4.5), dpi=110, layout="constrained")
+    ax = fig.add_subplot()
+    levels = round_levels(float(h.max()), 10)
+    if not len(levels):
+        levels = np.array([float(h.max())])
+    step = levels[1] - levels[0] if len(levels) > 1 else levels[0]
+    cs = ax.contour(x * 100, y * 100, h[i0:i1, j0:j1].T * 1000, levels=levels * 1000,
+                    linewidths=0.7, cmap="viridis")
+    fig.colorbar(cs, ax=ax, label="depth [mm]")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, down-slope from the release axis [cm]")
+    ax.set_ylabel("y, across [cm]")
+    ax.set_title(f"{scene_text(result.scene)}\nfinal deposit ({result.status}), "
+                 f"contours every {step * 1000:.3g} mm", fontsize=9)
+    return fig
+
+
+def scene_text(scene) -> str:
+    """A scene in two lines for a figure title: release and slope; friction and grid."""
+    from slumplab.model import Coulomb, MuI
+
+    deg = math.degrees
+    fr = scene.friction
+    if isinstance(fr, Coulomb):
+        law = f"Coulomb delta = {deg(fr.delta):.3g} deg"
+    elif isinstance(fr, MuI):
+        law = (f"mu(I) delta_s = {deg(fr.delta_s):.3g} deg, delta_2 = {deg(fr.delta_2):.3g} "
+               f"deg, I0 = {fr.I0:.3g}")
+    else:
+        law = "no friction"
+    rel = scene.releases[0] if getattr(scene, "releases", None) else None
+    column = (f"column h0 = {rel.height * 100:.3g} cm, r0 = {rel.radius * 100:.3g} cm, "
+              if hasattr(rel, "height") and hasattr(rel, "radius") else "")
+    return (f"{column}slope {deg(scene.slope):.3g} deg\n{law}, dx = {scene.dx * 1000:.3g} mm, "
+            f"order {scene.order}")
