@@ -9,8 +9,9 @@ coordinate):
 * coordinates ``x`` (down-slope) and ``y`` (across), cell centres in metres with the origin
   on the release axis (the centre of the first release);
 * ``h`` the final depth normal to the plane [m], ``hu`` and ``hv`` the final momenta
-  [m2 s-1], ``u`` and ``v`` the depth-averaged velocities [m s-1] (0 where dry);
-* ``h_snapshot`` (``time``, ``x``, ``y``) the depth at the scene's snapshot times [s], when
+  [m2 s-1], ``u`` and ``v`` the depth-averaged velocities [m s-1] (0 where dry), each with
+  dims (``y``, ``x``);
+* ``h_snapshot`` (``time``, ``y``, ``x``) the depth at the scene's snapshot times [s], when
   the scene asked for snapshots;
 * ``front_position`` along ``front_time`` [s], when the scene asked for the front series;
 * attributes: the scene as JSON (``scene``), ``solver_version``, ``status``, ``reason``,
@@ -91,18 +92,21 @@ def to_xarray(result, *, snapshots: bool = True, front: bool = True):
     h = np.asarray(result.h, dtype=np.float64)
     hu = np.asarray(result.hu, dtype=np.float64)
     hv = np.asarray(result.hv, dtype=np.float64)
+    # dims (y, x) as CF and xarray expect (the last dim is the plot's horizontal axis), so
+    # ds.h.plot() draws x down-slope to the right; the solver's arrays are (x, y)
+    yx = ("y", "x")
     data = {
-        "h": (("x", "y"), h, _attrs("h")),
-        "hu": (("x", "y"), hu, _attrs("hu")),
-        "hv": (("x", "y"), hv, _attrs("hv")),
-        "u": (("x", "y"), _velocity(h, hu, s.h_dry), _attrs("u")),
-        "v": (("x", "y"), _velocity(h, hv, s.h_dry), _attrs("v")),
+        "h": (yx, h.T, _attrs("h")),
+        "hu": (yx, hu.T, _attrs("hu")),
+        "hv": (yx, hv.T, _attrs("hv")),
+        "u": (yx, _velocity(h, hu, s.h_dry).T, _attrs("u")),
+        "v": (yx, _velocity(h, hv, s.h_dry).T, _attrs("v")),
     }
     if snapshots and result.snapshots:
         times = np.array([t for t, _ in result.snapshots], dtype=np.float64)
         coords["time"] = ("time", times, _attrs("time"))
-        data["h_snapshot"] = (("time", "x", "y"),
-                              np.stack([np.asarray(a, dtype=np.float64)
+        data["h_snapshot"] = (("time", "y", "x"),
+                              np.stack([np.asarray(a, dtype=np.float64).T
                                         for _, a in result.snapshots]),
                               _attrs("h_snapshot"))
     if front and result.front is not None:

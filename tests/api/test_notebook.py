@@ -118,17 +118,19 @@ def test_run_delegates_to_the_result_and_metrics_follow_the_edge(run_with_snapsh
 def test_to_xarray_has_coordinates_units_and_snapshots_in_time(run_with_snapshots):
     run = run_with_snapshots
     ds = run.to_xarray()
-    assert ds["h_snapshot"].dims == ("time", "x", "y")
+    assert ds["h_snapshot"].dims == ("time", "y", "x")
     np.testing.assert_allclose(ds["time"].values, [0.0, 0.05])
     for name in ds.variables:
         assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
-    np.testing.assert_array_equal(ds["h"].values, run.h)
+    assert ds["h"].dims == ("y", "x")                 # CF order: x is the plot's horizontal
+    np.testing.assert_array_equal(ds["h"].values, run.h.T)
+    np.testing.assert_array_equal(ds["h"].sel(x=run.x[3], y=run.y[5]).values, run.h[3, 5])
     # the snapshot at t = 0 holds the released volume, M / rho_bulk
     assert float(ds["h_snapshot"][0].sum()) * 0.02**2 == pytest.approx(0.5 / 1400.0, rel=1e-9)
     # velocities are momenta over depth where wet, zero where dry
     wet = run.h > run.scene.h_dry
-    np.testing.assert_allclose(ds["u"].values[wet], run.hu[wet] / run.h[wet])
-    assert not ds["u"].values[~wet].any()
+    np.testing.assert_allclose(ds["u"].values.T[wet], run.hu[wet] / run.h[wet])
+    assert not ds["u"].values.T[~wet].any()
     assert ds["front_position"].dims == ("front_time",)
     assert ds.attrs["solver_version"] == run.solver_version
     assert '"nx": 100' in ds.attrs["scene"]

@@ -34,7 +34,7 @@ def test_simulate_writes_a_netcdf_with_units_on_every_variable(written):
         for name in ds.variables:
             assert ds[name].attrs.get("units"), name
             assert ds[name].attrs.get("long_name"), name
-        assert ds["h"].dims == ("x", "y") and ds.sizes == {"x": 100, "y": 60}
+        assert ds["h"].dims == ("y", "x") and ds.sizes == {"x": 100, "y": 60}   # CF order
         assert ds["h"].attrs["units"] == "m" and ds["hu"].attrs["units"] == "m2 s-1"
         scene = json.loads(ds.attrs["scene"])
         summary = json.loads(ds.attrs["summary"])
@@ -59,8 +59,8 @@ def test_the_netcdf_holds_the_same_fields_as_the_solver(written):
     # the column height the command derived from 0.5 kg (checked above through the volume)
     res = simulate(paper_scene(h0, math.radians(10), Coulomb(math.radians(30)), dx=0.02,
                                nx=100, ny=60))
-    np.testing.assert_array_equal(h, res.h)
-    np.testing.assert_array_equal(hu, res.hu)
+    np.testing.assert_array_equal(h, res.h.T)     # stored (y, x), the solver holds (x, y)
+    np.testing.assert_array_equal(hu, res.hu.T)
 
 
 def test_json_summary_reports_the_paper_defaults_it_used(capsys):
