@@ -147,8 +147,35 @@ def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Probl
     return data
 
 
+def umask_mode(mode: int = 0o666) -> int:
+    """``mode`` less the process's umask: the mode :func:`open` would give a new file
+    (0o666) or :func:`os.mkdir` a new folder (0o777), for files made by :mod:`tempfile`,
+    which makes them private (0o600 / 0o700) whatever the umask.
+
+    Parameters
+    ----------
+    mode : int
+        The permission bits before the umask.
+
+    Returns
+    -------
+    int
+    """
+    try:   # Linux: read it without changing it (no window for another thread)
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return mode & ~int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    current = os.umask(0o022)
+    os.umask(current)
+    return mode & ~current
+
+
 def atomic_write_bytes(path, data: bytes, prefix: str = ".") -> None:
-    """Write a file atomically: temporary file in the same folder, fsync, :func:`os.replace`.
+    """Write a file atomically: temporary file in the same folder, fsync, :func:`os.replace`;
+    the file gets the mode a new file gets under the user's umask (:func:`umask_mode`).
 
     Parameters
     ----------
@@ -161,6 +188,8 @@ def atomic_write_bytes(path, data: bytes, prefix: str = ".") -> None:
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f"{prefix}{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        if hasattr(os, "fchmod"):
+            os.fchmod(fd, umask_mode(0o666))    # as any new file: the user's umask decides
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
@@ -190,4 +219,5 @@ def fsync_dir(path) -> None:
 
 
 __all__ = ["link_problem", "decode_bytes", "has_control", "read_limited", "atomic_write_bytes",
+           "umask_mode",
            "fsync_dir"]

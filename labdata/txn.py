@@ -22,7 +22,7 @@ import tempfile
 from datetime import datetime, timezone
 from pathlib import Path
 
-from .safeio import fsync_dir
+from .safeio import fsync_dir, umask_mode
 
 EXPERIMENTS = "experiments"
 STAGING = ".staging"
@@ -38,7 +38,9 @@ def timestamp() -> str:
 def new_staging(root: Path) -> Path:
     """Create an empty transaction folder ``<root>/.staging/<txn>/`` and return it."""
     (root / STAGING).mkdir(parents=True, exist_ok=True)
-    return Path(tempfile.mkdtemp(prefix="txn-", dir=root / STAGING))
+    path = Path(tempfile.mkdtemp(prefix="txn-", dir=root / STAGING))
+    os.chmod(path, umask_mode(0o777))   # renamed into the store: readable as the umask says
+    return path
 
 
 def fsync_tree(path: Path) -> None:
