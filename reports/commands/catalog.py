@@ -13,7 +13,7 @@ import json
 import math
 
 from slumplab.labdata.safetoml import TOMLError
-from slumplab.labdata.store import ENV_VAR, StoreError, open_store
+from slumplab.labdata.store import ENV_VAR, NOT_MEASURED, StoreError, open_store
 from slumplab.labdata.tables import MEASUREMENT_KINDS, TableError, magnitudes
 
 from ..cli import UsageError
@@ -30,6 +30,28 @@ _COLUMNS = [
     ("aspect_ratio_from_mass", "A_mass", "dimensionless", "{:.3f}"),
     ("h0_model", "h0_model", "cm", "{:.2f}"),
 ]
+#: (column, heading, unit, format) of the text listing, which fits 120 columns for ids of
+#: up to 26 characters (the JSON has every column of :data:`_COLUMNS`).
+TEXT_COLUMNS = [
+    ("mass", "M[kg]", "kg", "{:.2f}"),
+    ("slope", "th[deg]", "degree", "{:.0f}"),
+    ("grain_diameter", "d[um]", "micrometer", "{:.0f}"),
+    ("r0", "r0[cm]", "cm", "{:.1f}"),
+    ("bulk_density", "rho[g/cm3]", "g/cm**3", "{:.2f}"),
+    ("h0", "h0[cm]", "cm", "{:.2f}"),
+    ("aspect_ratio", "A[-]", "dimensionless", "{:.3g}"),
+    ("h0_model", "h0_run[cm]", "cm", "{:.2f}"),
+]
+#: How the listing names each h0_source.
+H0_FROM = {"mass_volume": "M", "stated_aspect_ratio": "A", "measured": "h0"}
+#: The letter of each measurement table in the listing's ``tables`` column.
+TABLE_LETTERS = {"perimeter": "P", "profile": "R", "front": "F"}
+LEGEND = (
+    "h0: measured initial height ('-': not measured or not published); A: the stated aspect",
+    "ratio h0/r0; h0_run: the height a simulation uses, from M (mass / (rho pi r0^2)), A "
+    "(A r0) or h0;",
+    "tables: P perimeter, R profile (pin depths), F front series, '-' not measured.",
+)
 _UNIT_LABEL = {"kg": "kg", "degree": "deg", "micrometer": "um", "cm": "cm", "g/cm**3": "g/cm3",
                "dimensionless": "-"}
 
@@ -82,30 +104,45 @@ def run(args) -> int:
         print(json.dumps(out, indent=2, ensure_ascii=False))
         return 1 if integrity else 0
 
-    head = ["experiment_id", "origin"] + [f"{h}[{_UNIT_LABEL[u]}]" for _, h, u, _ in _COLUMNS] \
-        + ["h0_source"] + list(MEASUREMENT_KINDS)
+    order = user_first(list(exps["origin"]))
     rows = []
-    for i, eid in enumerate(exps.index):
+    for i in order:
         row = exps.iloc[i]
-        cells = [eid, row["origin"]]
-        for c, _, _, fmt in _COLUMNS:
+        cells = [exps.index[i], row["origin"].removeprefix("bundled:")]
+        for c, _, _, fmt in TEXT_COLUMNS:
             v = cols[c][i]
             cells.append("-" if math.isnan(v) else fmt.format(v))
-        cells.append(row["h0_source"])
-        cells += [row[k] for k in MEASUREMENT_KINDS]
+        cells.append(H0_FROM.get(row["h0_source"], row["h0_source"]))
+        cells.append("".join(letter if row[k] != NOT_MEASURED else "-"
+                             for k, letter in TABLE_LETTERS.items()))
         rows.append(cells)
+    head = ["experiment", "origin"] + [h for _, h, _, _ in TEXT_COLUMNS] + ["from", "tables"]
     widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
-    print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
+    print("  ".join(h.ljust(w) for h, w in zip(head, widths)).rstrip())
     for cells in rows:
-        print("  ".join(str(x).ljust(w) for x, w in zip(cells, widths)))
-    print(f"\n{len(rows)} experiments; user store: {store.root or '(none)'}")
-    print("h0_meas: measured initial height ('-': not measured/not published); h0_model: the "
-          "height a simulation uses (see h0_source).")
+        print("  ".join(str(x).ljust(w) for x, w in zip(cells, widths)).rstrip())
+    n_user = sum(1 for c in rows if c[1] == "user")
+    print(f"\n{len(rows)} experiments ({n_user} in the user store, listed first)")
+    print(f"user store: {store.root or '(none)'}")
+    for line in LEGEND:
+        print(line)
     for d in store.datasets:
         for kind, why in d.absent.items():
             print(f"{d.name}: {kind} {why}")
     if args.check:
-        print(f"\nconsistency warnings ({len(warnings)}):")
-        for w in warnings:
-            print(f"  {w}")
+        bundled = set(exps.index[exps["origin"] != "user"])
+        for title, ws in (("user store", [w for w in warnings
+                                          if w.experiment_id not in bundled]),
+                          ("bundled data, as published (nothing to act on)",
+                           [w for w in warnings if w.experiment_id in bundled])):
+            print(f"\nconsistency warnings, {title} ({len(ws)}):")
+            for w in ws:
+                print(f"  {w}")
     return 1 if integrity else 0
+
+
+def user_first(origins) -> list[int]:
+    """Row order of the listing: the user store's experiments, then the bundled ones, each
+    in the store's order."""
+    return ([i for i, o in enumerate(origins) if o == "user"]
+            + [i for i, o in enumerate(origins) if o != "user"])

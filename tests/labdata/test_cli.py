@@ -12,8 +12,8 @@ def test_catalog_lists_bundled_experiments(capsys, tmp_path):
     out = capsys.readouterr().out
     lines = [ln for ln in out.splitlines() if ln.startswith("maeno2013-")]
     assert len(lines) == 40
-    assert "not measured" in lines[0] and "mass_volume" in lines[0]
-    assert "40 experiments" in out
+    assert lines[0].split()[-2:] == ["M", "---"]     # h0 from the mass; no table measured
+    assert "40 experiments (0 in the user store, listed first)" in out
     assert "perimeter published only as a figure (Fig. 4)" in out
 
 
@@ -92,7 +92,7 @@ def test_ingest_digitizer_from_the_command_line(capsys, tmp_path, store_with_one
     assert main(["catalog", "--store", str(store_with_one)]) == 0
     line = next(ln for ln in capsys.readouterr().out.splitlines()
                 if ln.startswith("maeno2013-d400-M1.0-th10"))
-    assert line.split("mass_volume")[1].split() == ["present", "not", "measured", "not", "measured"]
+    assert line.split()[-2:] == ["M", "P--"]         # a perimeter; no profile, no front
     assert main(args[:-4] + ["--x-unit", "kg", "--y-unit", "cm", "--force"]) == 2
     assert "column 'x'" in capsys.readouterr().err
 
@@ -104,3 +104,21 @@ def test_ingest_without_store_is_a_usage_error(capsys, tmp_path, monkeypatch):
     assert main(["ingest", str(tmp_path / "missing"), "--store", str(tmp_path / "s")]) == 2
     assert "no such file or folder" in capsys.readouterr().err
     assert main(["ingest", str(tmp_path), "--store", str(tmp_path / "s"), "--fixed", "y"]) == 2
+
+
+def test_catalog_lists_the_user_store_first_in_120_columns(capsys, store_with_one):
+    assert main(["catalog", "--store", str(store_with_one), "--check"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    assert lines[0].split()[:2] == ["experiment", "origin"]
+    assert lines[1].split()[:2] == ["synthetic-001", "user"]       # before the 40 bundled
+    assert lines[2].split()[1] == "maeno2013"
+    # every line but the warnings and the one naming the (long, temporary) store path
+    assert max(len(ln) for ln in lines
+               if not ln.startswith("  ") and str(store_with_one) not in ln) <= 120
+    user = out.index("consistency warnings, user store (")
+    bundled = out.index("consistency warnings, bundled data, as published (nothing to act "
+                        "on) (40):")
+    assert user < bundled
+    assert "maeno2013-d100-M0.5-th00: aspect_ratio" not in out[user:bundled]
+    assert "maeno2013-d100-M0.5-th00: aspect_ratio" in out[bundled:]
