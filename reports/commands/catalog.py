@@ -30,18 +30,12 @@ _COLUMNS = [
     ("aspect_ratio_from_mass", "A_mass", "dimensionless", "{:.3f}"),
     ("h0_model", "h0_model", "cm", "{:.2f}"),
 ]
-#: (column, heading, unit, format) of the text listing, which fits 120 columns for ids of
-#: up to 26 characters (the JSON has every column of :data:`_COLUMNS`).
-TEXT_COLUMNS = [
-    ("mass", "M[kg]", "kg", "{:.2f}"),
-    ("slope", "th[deg]", "degree", "{:.0f}"),
-    ("grain_diameter", "d[um]", "micrometer", "{:.0f}"),
-    ("r0", "r0[cm]", "cm", "{:.1f}"),
-    ("bulk_density", "rho[g/cm3]", "g/cm**3", "{:.2f}"),
-    ("h0", "h0[cm]", "cm", "{:.2f}"),
-    ("aspect_ratio", "A[-]", "dimensionless", "{:.3g}"),
-    ("h0_model", "h0_run[cm]", "cm", "{:.2f}"),
-]
+#: The columns of the text listing and their headings: it fits 120 columns for ids of up to
+#: 26 characters (the JSON has every column of :data:`_COLUMNS`).
+TEXT_HEADINGS = {"mass": "M[kg]", "slope": "th[deg]", "grain_diameter": "d[um]",
+                 "r0": "r0[cm]", "bulk_density": "rho[g/cm3]", "h0": "h0[cm]",
+                 "aspect_ratio": "A[-]", "h0_model": "h0_run[cm]"}
+TEXT_COLUMNS = [(c, TEXT_HEADINGS[c], u, f) for c, _, u, f in _COLUMNS if c in TEXT_HEADINGS]
 #: How the listing names each h0_source.
 H0_FROM = {"mass_volume": "M", "stated_aspect_ratio": "A", "measured": "h0"}
 #: The letter of each measurement table in the listing's ``tables`` column.
@@ -52,8 +46,6 @@ LEGEND = (
     "(A r0) or h0;",
     "tables: P perimeter, R profile (pin depths), F front series, '-' not measured.",
 )
-_UNIT_LABEL = {"kg": "kg", "degree": "deg", "micrometer": "um", "cm": "cm", "g/cm**3": "g/cm3",
-               "dimensionless": "-"}
 
 
 def register(subparsers) -> None:
