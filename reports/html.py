@@ -25,7 +25,7 @@ color:#222}
 table{border-collapse:collapse;margin:0.5em 0 1.5em 0;font-size:0.85em;max-width:100%}
 th,td{border:1px solid #ccc;padding:2px 5px;text-align:left;vertical-align:top;
 overflow-wrap:anywhere;min-width:4.5em}
-th{background:#f0f0f0}
+th{background:#f0f0f0;overflow-wrap:normal;hyphens:auto}
 td.pass{background:#e3f6e3}td.fail{background:#fbe0e0}td.inconclusive{background:#fff1d6}
 td.notmeasured,td.notyet{background:#f3f3f3;color:#666}
 td.long{min-width:12em}
