@@ -20,8 +20,8 @@ import pytest
 #: The viewport width the page must fit [px].
 WIDTH_PX = 1000
 #: The tallest page the small validate's report may be at that width [px]: six screens
-#: of a 1000 px window hold its summary, tables, figures and counts; the same report with
-#: its claims and comparisons without a measurement unfolded is about three times taller.
+#: of a 1000 px window for its summary, tables, figures and counts, with the long lists
+#: (claims, comparisons without a measurement) folded.
 MAX_HEIGHT_PX = 6000
 
 CHECKS = """
