@@ -46,7 +46,8 @@ def register(sub) -> None:
     p.add_argument("--delta-2", dest="delta_2", help="mu(I) delta_2 (default 30deg)")
     p.add_argument("--i0", type=REAL, help="mu(I) I0 (default 0.3)")
     p.add_argument("--grain", help="grain diameter (default 100um)")
-    p.add_argument("--dx", help="cell size (default 2.5mm)")
+    p.add_argument("--dx", help="cell size (default 2.5mm, the paper's grid: the grid whose "
+                                "runs validate's default judges, its 5 mm --resolution halved)")
     p.add_argument("--nx", type=INTEGER, help="cells down-slope (default 800)")
     p.add_argument("--ny", type=INTEGER, help="cells across (default 480)")
     p.add_argument("--release-x", dest="release_x", help="column axis from the up-slope edge (0.5m)")
