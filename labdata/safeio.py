@@ -147,45 +147,50 @@ def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Probl
     return data
 
 
-def current_umask() -> int:
-    """The process's file-mode creation mask (read from ``/proc`` where it is, so that no
-    other thread sees a changed mask; else set and restored at once)."""
-    try:
+def umask_mode(mode: int = 0o666) -> int:
+    """``mode`` less the process's umask: the mode :func:`open` would give a new file
+    (0o666) or :func:`os.mkdir` a new folder (0o777), for files made by :mod:`tempfile`,
+    which makes them private (0o600 / 0o700) whatever the umask.
+
+    Parameters
+    ----------
+    mode : int
+        The permission bits before the umask.
+
+    Returns
+    -------
+    int
+    """
+    try:   # Linux: read it without changing it (no window for another thread)
         with open("/proc/self/status", encoding="ascii") as fh:
             for line in fh:
                 if line.startswith("Umask:"):
-                    return int(line.split()[1], 8)
-    except (OSError, ValueError):
+                    return mode & ~int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
         pass
-    mask = os.umask(0o077)
-    os.umask(mask)
-    return mask
+    current = os.umask(0o022)
+    os.umask(current)
+    return mode & ~current
 
 
-def atomic_write_bytes(path, data: bytes, prefix: str = ".", *, shared: bool = False) -> None:
-    """Write a file atomically: temporary file in the same folder, fsync, :func:`os.replace`.
-
-    A reader sees the old file or the whole new one, never part of it; a writer killed on
-    the way leaves at most a temporary file (``<prefix><name>.<random>.tmp``) beside it.
+def atomic_write_bytes(path, data: bytes, prefix: str = ".") -> None:
+    """Write a file atomically: temporary file in the same folder, fsync, :func:`os.replace`;
+    the file gets the mode a new file gets under the user's umask (:func:`umask_mode`).
 
     Parameters
     ----------
     path : str or os.PathLike
     data : bytes
     prefix : str
-        Start of the temporary file's name, so a caller can recognise and clean up
-        temporaries left by a killed writer.
-    shared : bool
-        False (default): the file is readable by its owner only (mode 0600, as
-        :func:`tempfile.mkstemp` makes it), for store files.  True: the mode a plain
-        ``open(path, "w")`` gives (0666 less the umask), for outputs others may read.
+        Start of the temporary file's name (``<prefix><name>.<random>.tmp``), so a caller
+        can recognise and clean up temporaries left by a killed writer.
     """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f"{prefix}{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        if hasattr(os, "fchmod"):
+            os.fchmod(fd, umask_mode(0o666))    # as any new file: the user's umask decides
         with os.fdopen(fd, "wb") as fh:
-            if shared and hasattr(os, "fchmod"):
-                os.fchmod(fh.fileno(), 0o666 & ~current_umask())
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
@@ -199,10 +204,9 @@ def atomic_write_bytes(path, data: bytes, prefix: str = ".", *, shared: bool = F
     fsync_dir(path.parent)
 
 
-def atomic_write_text(path, text: str, prefix: str = ".", *, shared: bool = False,
-                      encoding: str = "utf-8") -> None:
+def atomic_write_text(path, text: str, prefix: str = ".", *, encoding: str = "utf-8") -> None:
     """:func:`atomic_write_bytes` of ``text`` encoded with ``encoding`` (newlines as given)."""
-    atomic_write_bytes(path, text.encode(encoding), prefix, shared=shared)
+    atomic_write_bytes(path, text.encode(encoding), prefix)
 
 
 def fsync_dir(path) -> None:
@@ -220,4 +224,4 @@ def fsync_dir(path) -> None:
 
 
 __all__ = ["link_problem", "decode_bytes", "has_control", "read_limited", "atomic_write_bytes",
-           "atomic_write_text", "current_umask", "fsync_dir"]
+           "atomic_write_text", "umask_mode", "fsync_dir"]

@@ -26,6 +26,20 @@ def cell_text(v) -> str:
     return str(v)
 
 
+def unit_label(unit: str) -> str:
+    """A column header's unit: ``[m]``, ``[s]``, ``[-]`` for a dimensionless measure."""
+    return f"[{unit or '-'}]"
+
+
+def unit_groups(rows) -> list:
+    """Comparison rows split by their ``unit``: ``[(unit, rows), ...]`` in the order each
+    unit first appears, so that every table of them can carry its unit in its header."""
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(r.unit or "", []).append(r)
+    return list(groups.items())
+
+
 @dataclass
 class Paragraph:
     """A paragraph of plain text; ``note`` renders it small."""
@@ -68,12 +82,15 @@ class Figure:
 @dataclass
 class Section:
     """A titled section of blocks (:class:`Paragraph`, :class:`Table`, :class:`Figure` or a
-    nested :class:`Section`); ``key`` is a stable name for :meth:`Document.section`."""
+    nested :class:`Section`); ``key`` is a stable name for :meth:`Document.section` and the
+    page's anchor; ``collapsed`` folds it in the HTML page (a long list a reader opens on
+    demand)."""
 
     key: str
     title: str
     blocks: list = field(default_factory=list)
     detail: bool = False
+    collapsed: bool = False
 
 
 @dataclass

@@ -101,7 +101,7 @@ def write_junit(rows, path, gate: str = DEFAULT_GATE) -> Path:
     tree = junit_tree(rows, gate=gate)
     ET.indent(tree)
     atomic_write_bytes(path, ET.tostring(tree.getroot(), encoding="utf-8",
-                                         xml_declaration=True), shared=True)
+                                         xml_declaration=True))
     return path
 
 

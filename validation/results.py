@@ -87,9 +87,8 @@ def write_results(result: HarnessResult, out: Path) -> dict:
         d = r.as_dict()
         w.writerow(["" if d[c] is None else (repr(d[c]) if isinstance(d[c], float) else d[c])
                     for c in COLUMNS])
-    atomic_write_text(csv_path, buf.getvalue(), shared=True)
-    atomic_write_text(json_path, json.dumps(result.to_json(), indent=1, ensure_ascii=False),
-                      shared=True)
+    atomic_write_text(csv_path, buf.getvalue())
+    atomic_write_text(json_path, json.dumps(result.to_json(), indent=1, ensure_ascii=False))
     return {"csv": csv_path, "json": json_path}
 
 

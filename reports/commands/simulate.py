@@ -56,7 +56,9 @@ def register(sub) -> None:
     p.add_argument("--grain", metavar="D", help="grain diameter (default 100um)")
     p.add_argument("--resolution", "--dx", dest="resolution", metavar="R",
                    help=RESOLUTION_HELP + "; the grid covers the paper's 2 m x 1.2 m plane "
-                        "unless --nx/--ny say otherwise (default: paper, 800 x 480 cells)")
+                        "unless --nx/--ny say otherwise (default: paper, 2.5 mm in 800 x 480 "
+                        "cells, the grid whose runs validate's default judges: its standard "
+                        "5 mm halved)")
     p.add_argument("--nx", type=INTEGER, metavar="N", help="cells down-slope (default: the "
                                                            "plane's length at the cell size)")
     p.add_argument("--ny", type=INTEGER, metavar="N", help="cells across (default: the "
@@ -146,7 +148,7 @@ def run(args) -> int:
             out = prepare_output(args.out, "simulate")         # before the run: fail fast
         except OutputFolderError as exc:
             raise UsageError(f"--out: {exc}") from None
-    result = simulate(scene)
+    result = simulate(scene, progress=Progress())
     summary = _summary(result, h_edge)
     summary["defaults_used"] = request.defaults_used
     if out is not None:
@@ -160,6 +162,30 @@ def run(args) -> int:
     else:
         _print(result, summary)
     return 0 if result.status != "failed" else 1
+
+
+class Progress:
+    """Prints a run's simulated time on stderr once it has run for :attr:`after` seconds of
+    wall time, then every :attr:`every` seconds (a short run prints nothing)."""
+
+    after = 3.0
+    every = 5.0
+
+    def __init__(self):
+        import time
+        self._clock = time.perf_counter
+        self._start = self._clock()
+        self._last = None
+
+    def __call__(self, t: float, t_max: float, steps: int) -> None:
+        import sys
+        now = self._clock()
+        if now - self._start < self.after or (self._last is not None
+                                              and now - self._last < self.every):
+            return
+        self._last = now
+        print(f"slumplab simulate: t = {t:.3g} s of t_max = {t_max:.3g} s, {steps} steps, "
+              f"{now - self._start:.0f} s", file=sys.stderr, flush=True)
 
 
 def _fmt(v, unit="", scale=1.0, digits=4):
@@ -203,30 +229,57 @@ def _save(result, summary: dict, out: Path) -> None:
 
 
 def _contour_png(result, path: Path) -> None:
-    import matplotlib
+    fig = deposit_figure(result)
+    if fig is not None:
+        fig.savefig(path, format="png")
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def deposit_figure(result):
+    """The deposit's depth contours at round levels, the scene in the title (a
+    :class:`matplotlib.figure.Figure`), or None when no material is left on the plane."""
+    from matplotlib.figure import Figure
+
+    from ..figures import round_levels
 
     h = result.h
     wet = np.argwhere(h > 0)
     if not len(wet):  # everything left the plane: no map to draw
-        return
+        return None
     i0, j0 = np.maximum(wet.min(axis=0) - 4, 0)
     i1, j1 = np.minimum(wet.max(axis=0) + 5, h.shape)
     x, y = result.x[i0:i1], result.y[j0:j1]
-    with plt.rc_context({"figure.dpi": 110}):
-        fig, ax = plt.subplots(figsize=(6, 4.5))
-        step = max(1e-3, float(h.max()) / 20)  # 1 mm, or 20 levels for a deep deposit
-        levels = np.arange(step, max(h.max(), 2 * step) + step, step)
-        cs = ax.contour(x * 100, y * 100, h[i0:i1, j0:j1].T * 1000, levels=levels * 1000,
-                        linewidths=0.7, cmap="viridis")
-        fig.colorbar(cs, ax=ax, label="depth [mm]")
-        ax.set_aspect("equal")
-        ax.set_xlabel("x, down-slope from the release axis [cm]")
-        ax.set_ylabel("y, across [cm]")
-        ax.set_title(f"final deposit ({result.status}), contour interval {step * 1000:.3g} mm")
-        try:
-            fig.savefig(path, format="png")
-        finally:
-            plt.close(fig)
+    fig = Figure(figsize=(6, 4.5), dpi=110, layout="constrained")
+    ax = fig.add_subplot()
+    levels = round_levels(float(h.max()), 10)
+    if not len(levels):
+        levels = np.array([float(h.max())])
+    step = levels[1] - levels[0] if len(levels) > 1 else levels[0]
+    cs = ax.contour(x * 100, y * 100, h[i0:i1, j0:j1].T * 1000, levels=levels * 1000,
+                    linewidths=0.7, cmap="viridis")
+    fig.colorbar(cs, ax=ax, label="depth [mm]")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, down-slope from the release axis [cm]")
+    ax.set_ylabel("y, across [cm]")
+    ax.set_title(f"{scene_text(result.scene)}\nfinal deposit ({result.status}), "
+                 f"contours every {step * 1000:.3g} mm", fontsize=9)
+    return fig
+
+
+def scene_text(scene) -> str:
+    """A scene in two lines for a figure title: release and slope; friction and grid."""
+    from slumplab.model import Coulomb, MuI
+
+    deg = math.degrees
+    fr = scene.friction
+    if isinstance(fr, Coulomb):
+        law = f"Coulomb delta = {deg(fr.delta):.3g} deg"
+    elif isinstance(fr, MuI):
+        law = (f"mu(I) delta_s = {deg(fr.delta_s):.3g} deg, delta_2 = {deg(fr.delta_2):.3g} "
+               f"deg, I0 = {fr.I0:.3g}")
+    else:
+        law = "no friction"
+    rel = scene.releases[0] if getattr(scene, "releases", None) else None
+    column = (f"column h0 = {rel.height * 100:.3g} cm, r0 = {rel.radius * 100:.3g} cm, "
+              if hasattr(rel, "height") and hasattr(rel, "radius") else "")
+    return (f"{column}slope {deg(scene.slope):.3g} deg\n{law}, dx = {scene.dx * 1000:.3g} mm, "
+            f"order {scene.order}")

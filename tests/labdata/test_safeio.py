@@ -1,4 +1,4 @@
-"""Atomic writes (labdata/safeio): whole file or none, private or shared modes."""
+"""Atomic writes (labdata/safeio): whole file or none, text as given, the user's umask."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import stat
 import pytest
 
 from slumplab.labdata import safeio
-from slumplab.labdata.safeio import atomic_write_bytes, atomic_write_text, current_umask
+from slumplab.labdata.safeio import atomic_write_bytes, atomic_write_text, umask_mode
 
 
 def _mode(path):
@@ -16,21 +16,16 @@ def _mode(path):
 
 
 @pytest.mark.skipif(os.name != "posix", reason="POSIX file modes")
-def test_private_by_default_shared_on_request(tmp_path):
-    atomic_write_bytes(tmp_path / "store.csv", b"a\n")
-    atomic_write_text(tmp_path / "results.json", "{}", shared=True)
-    assert _mode(tmp_path / "store.csv") == 0o600
-    assert _mode(tmp_path / "results.json") == 0o666 & ~current_umask()
-    assert (tmp_path / "results.json").read_text(encoding="utf-8") == "{}"
-
-
-def test_umask_is_read_not_changed():
+def test_files_take_the_users_umask(tmp_path):
     old = os.umask(0o027)
     try:
-        assert current_umask() == 0o027
-        assert current_umask() == 0o027
+        atomic_write_bytes(tmp_path / "store.csv", b"a\n")
+        atomic_write_text(tmp_path / "results.json", "{}")
     finally:
         os.umask(old)
+    assert _mode(tmp_path / "store.csv") == 0o640
+    assert _mode(tmp_path / "results.json") == 0o640
+    assert (tmp_path / "results.json").read_text(encoding="utf-8") == "{}"
 
 
 def test_text_keeps_newlines_and_replaces_the_old_file(tmp_path):
@@ -50,6 +45,6 @@ def test_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch
 
     monkeypatch.setattr(safeio.os, "replace", broken_replace)
     with pytest.raises(OSError, match="No space"):
-        atomic_write_text(p, "new\n", shared=True)
+        atomic_write_text(p, "new\n")
     assert p.read_text(encoding="utf-8") == "old\n"
     assert sorted(os.listdir(tmp_path)) == ["results.csv"]
