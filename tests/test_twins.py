@@ -9,33 +9,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slumplab.twins import Twin, clean_measurements, fine_run, ingest_twin, write_folder
+from slumplab.twins import Twin, clean_measurements, fine_run, write_folder
 
 from slumplab.model import paper
 from slumplab.labdata.store import open_store
 from slumplab.validation.metrics import default_edge_threshold, field_metrics, lab_metrics
 from slumplab.validation.units import measurements_si, row_uncertainties_si
 
-# 2.5 mm (800 x 480, the paper's grid): a 1.25 mm twin takes several seconds a run, too
-# long for four runs in the default suite; the generator's default stays 1.25 mm.
+# 2.5 mm (800 x 480, the paper's grid): a 1.25 mm twin has four times the cells and more
+# steps, too costly for four runs in the default suite; the generator's default stays 1.25 mm.
 DX = 2.5e-3
 TWIN = Twin(exp_id="synthetic-twin-t1", dx=DX, sigma_xy=2e-3, sigma_depth=1e-3,
             sigma_front=5e-3, seed=7)
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("twin-cache")
-
-
-@pytest.fixture(scope="module")
-def stored(tmp_path_factory, cache):
-    work = tmp_path_factory.mktemp("twin-work")
-    store_dir = work / "store"
-    ingest_twin(TWIN, work / "in", store_dir, cache)
+def stored(twin_store):
     clean = replace(TWIN.noiseless(), exp_id="synthetic-twin-t1-clean")
-    ingest_twin(clean, work / "in", store_dir, cache)
-    return open_store(store_dir)
+    return open_store(twin_store(TWIN, clean))
 
 
 def test_twin_ingests_as_an_ordinary_experiment(stored):

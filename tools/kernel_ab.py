@@ -12,7 +12,8 @@ few per cent visible at all: the old kernels are also timed twice (``old`` and
 It also says, per scene, whether the two trees' final states (h, hu, hv) are the same bits.
 
 REV's kernels must take the run loop's arguments as this tree's solver passes them, and
-``max_speed`` its window (true from 4d4dad4 on).  REV's variant of a scene is chosen by its rule of
+``max_speed`` its window (true of every revision whose initial state is built on the
+cells the releases can reach).  REV's variant of a scene is chosen by its rule of
 0.2.0: friction law (``FRICTIONLESS`` where REV has it), any shape factor other than 1,
 scheme and order.
 """
@@ -38,6 +39,7 @@ import slumplab.model.scene as scene_mod
 from slumplab.model import simulate, solver
 from slumplab.model.kernels import stepper as ks
 from slumplab.model.scene import Coulomb, Frictionless
+from slumplab.model.threads import set_numba_threads
 from slumplab.reports.commands.bench import bench_cases, wet_scene
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -81,7 +83,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", default=None, help="comma-separated subset of the cases")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    numba.set_num_threads(args.threads)
+    set_numba_threads(args.threads)
     old = old_kernels(args.rev)
     scenes = cases()
     if args.cases:

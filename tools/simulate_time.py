@@ -9,7 +9,7 @@ it runs against any installed revision of the 0.2 series: install the revision t
 case runs twice to warm up (compile or load the kernels), then ``N`` times; the medians of
 the whole call, of the loop and of their difference per run are printed in milliseconds.
 ``slumplab bench --json`` reports the same split as ``solver_loop_s`` and ``outside_loop_s``
-from revision df302bc on.
+in every revision whose bench output has those keys.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ import time
 import numba
 
 from slumplab.model import simulate
+from slumplab.model.threads import set_numba_threads
 from slumplab.reports.commands.bench import bench_cases
 
 
@@ -31,7 +32,7 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args(argv)
-    numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
+    set_numba_threads(args.threads)
     out = {}
     for name, scene in bench_cases().items():
         simulate(scene)

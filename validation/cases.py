@@ -20,7 +20,8 @@ import re
 from dataclasses import dataclass, field
 
 from slumplab.model import paper
-from slumplab.model import Coulomb, MuI, Outputs, Scene, paper_scene
+from slumplab.model import (Coulomb, MuI, Outputs, Scene, no_arrest_reason, paper_scene,
+                            warn_if_no_arrest)
 
 from .units import (ReleaseSI, UnitInputError, friction_rows_si,
                     measurement_uncertainties_si, measurements_si, parse_length, release_si,
@@ -352,33 +353,6 @@ def _reason(exc: BaseException) -> str:
     return text if len(text) <= 300 else text[:300] + " ..."
 
 
-def stopping_warnings(store, params, experiments=None) -> list[str]:
-    """One line for each parameter set and experiment where the mass will not stop: the
-    friction at rest (tan delta, or tan delta_s under mu(I)) does not exceed the slope's
-    tan theta, so the run goes on until its time limit.
-
-    Parameters
-    ----------
-    store : labdata.store.Store
-    params : list of ParamSet
-    experiments : iterable of str, optional
-        Default: every experiment of the store.
-    """
-    ids = store.experiment_ids() if experiments is None else list(experiments)
-    out = []
-    with store.reading():
-        slopes = {e: release_si(store.release(e)).slope for e in ids}
-    for ps in params:
-        mu = ps.friction().mu_static
-        for e, slope in slopes.items():
-            if math.tan(slope) >= mu:
-                out.append(f"parameter set {ps.set_id}: friction at rest "
-                           f"{math.degrees(math.atan(mu)):.4g} deg does not exceed the "
-                           f"{math.degrees(slope):.4g} deg slope of {e}: the mass will not "
-                           "stop, and its runs go on to their time limit")
-    return out
-
-
 #: Fewest cells of a case's grid across the release radius: a column narrower than this
 #: is not resolved by the grid, and its deposit would say nothing about the experiment.
 MIN_RELEASE_CELLS = 2
@@ -443,12 +417,41 @@ def build_cases(store, resolution: Resolution, selection: str = "default",
             except BUILD_ERRORS as exc:
                 refused.append(Refused(rel.experiment_id, _reason(exc)))
                 continue
+        for ps in sets:
+            warn_if_no_arrest(rel.slope, ps.friction(),
+                              f"{rel.experiment_id} with {ps.set_id}", stacklevel=2)
         cases += mine
     return cases
+
+
+def release_arrest_warning(store, exp_id: str) -> str | None:
+    """A warning when no friction parameter set of the store (Table II and the best fits)
+    can stop the release of ``exp_id``: its slope is at or above each set's friction angle
+    (Coulomb delta, mu(I) delta_2).  None when one of them can.
+
+    Parameters
+    ----------
+    store : slumplab.labdata.store.Store
+    exp_id : str
+
+    Returns
+    -------
+    str or None
+        The sentence, naming the slope and the largest friction angle [degree].
+    """
+    rel = load_experiments(store, [exp_id])[0][0]
+    sets = table_ii_sets(store) + list(best_fit_sets(store).values())
+    if not sets or any(no_arrest_reason(rel.slope, ps.friction()) is None for ps in sets):
+        return None
+    top = max(ps.delta if ps.friction_model == "coulomb" else ps.delta_2 for ps in sets)
+    return (f"{exp_id}: slope {math.degrees(rel.slope):.4g} deg is at or above the friction "
+            f"angle of every parameter set in the store (the largest, Coulomb delta or mu(I) "
+            f"delta_2, is {math.degrees(top):.4g} deg): no model run of it will stop, so its "
+            "deposit cannot be compared; check the slope, or calibrate a friction law for it")
 
 
 __all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "DEFAULT_ORDER", "ORDERS",
            "SELECTIONS", "Resolution",
            "parse_resolution", "ParamSet", "table_ii_sets", "best_fit_sets", "best_fit_for",
            "saved_param_sets", "param_sets_of",
-           "Case", "Refused", "Snapshot", "stopping_warnings", "BUILD_ERRORS", "MIN_RELEASE_CELLS", "load_experiments", "build_cases"]
+           "Case", "Refused", "Snapshot", "BUILD_ERRORS", "MIN_RELEASE_CELLS", "load_experiments", "build_cases"]

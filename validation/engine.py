@@ -8,8 +8,8 @@ never a missing entry (a final check turns anything still missing into such a re
 
 Local pool
 ----------
-Worker processes are started with the ``spawn`` method on every platform (fork would copy
-numba's threads and locks; spawn behaves the same on Linux, macOS and Windows).  Each worker
+Worker processes are started with the ``spawn`` method on every platform, the package's one
+policy (docs/architecture.md, "Child processes": fork would copy numba's threads and locks).  Each worker
 runs numba on one thread (the pool already uses every core) and ends when the parent
 process ends, by any cause including ``kill -9``, in two ways:
 
@@ -52,7 +52,6 @@ when the cache holds every run, and an empty address is an error.
 from __future__ import annotations
 
 import functools
-import hashlib
 import math
 import os
 import signal
@@ -60,7 +59,6 @@ import socket
 import sys
 import threading
 import time
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # imported lazily below: a pool worker must start watching at once
@@ -185,16 +183,13 @@ def worker_init() -> None:
 
 @functools.lru_cache(maxsize=1)
 def solver_fingerprint() -> str:
-    """The slumplab version and a SHA-256 of the solver's source files (``slumplab.model``,
-    its kernels included): two processes with the same fingerprint run the same solver."""
-    import slumplab.model as model
+    """The slumplab version and the digest of the solver's source files
+    (:func:`slumplab.model.sources.source_digest`): two processes with the same fingerprint
+    run the same solver."""
+    from slumplab._version import __version__
+    from slumplab.model.sources import source_digest
 
-    h = hashlib.sha256(getattr(model, "__version__", "").encode())
-    root = Path(model.__file__).parent
-    for path in sorted(root.rglob("*.py")):
-        h.update(path.relative_to(root).as_posix().encode() + b"\0")
-        h.update(path.read_bytes())
-    return f"{getattr(model, '__version__', '?')}+{h.hexdigest()[:16]}"
+    return f"{__version__}+{source_digest()[:16]}"
 
 
 def _worker_solver() -> str:

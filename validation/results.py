@@ -3,17 +3,17 @@
 from __future__ import annotations
 
 import csv
+import io
 import json
-import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 
 from slumplab._version import software_versions
+from slumplab.labdata.safeio import atomic_write_text
 
 from .cases import Resolution
+from .jsonready import json_ready
 from .rows import COLUMNS, DEFAULT_GATE, gate_fails, verdict_summary
 
 
@@ -67,45 +67,28 @@ class HarnessResult:
             "store": self.store, "cache": self.cache, "timing": self.timing,
             "uncertainty": self.uncertainty, "versions": dict(self.versions),
             "rows": [r.as_dict() for r in self.rows],
-            "cases": _jsonable(self.cases),
-            "reproduction_points": _jsonable(self.reproduction_points),
-            "scaling_fits": _jsonable(self.scaling_fits),
+            "cases": json_ready(self.cases),
+            "reproduction_points": json_ready(self.reproduction_points),
+            "scaling_fits": json_ready(self.scaling_fits),
             "claims": self.claims,
-            "edge_summary": _jsonable(self.edge_summary),
-            "error_matrix": _jsonable(self.error_matrix),
+            "edge_summary": json_ready(self.edge_summary),
+            "error_matrix": json_ready(self.error_matrix),
         }
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
 
 
 def write_results(result: HarnessResult, out: Path) -> dict:
     """Write ``results.csv`` and ``results.json`` into ``out``; returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
     csv_path, json_path = out / "results.csv", out / "results.json"
-    tmp = csv_path.with_name(".results.csv.tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for r in result.rows:
-            d = r.as_dict()
-            w.writerow(["" if d[c] is None else (repr(d[c]) if isinstance(d[c], float) else d[c])
-                        for c in COLUMNS])
-    os.replace(tmp, csv_path)
-    tmp = json_path.with_name(".results.json.tmp")
-    tmp.write_text(json.dumps(result.to_json(), indent=1, ensure_ascii=False), encoding="utf-8")
-    os.replace(tmp, json_path)
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    w.writerow(COLUMNS)
+    for r in result.rows:
+        d = r.as_dict()
+        w.writerow(["" if d[c] is None else (repr(d[c]) if isinstance(d[c], float) else d[c])
+                    for c in COLUMNS])
+    atomic_write_text(csv_path, buf.getvalue())
+    atomic_write_text(json_path, json.dumps(result.to_json(), indent=1, ensure_ascii=False))
     return {"csv": csv_path, "json": json_path}
 
 

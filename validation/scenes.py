@@ -17,13 +17,13 @@ import pint
 
 from slumplab.model import paper
 from slumplab.labdata.safetoml import TOMLError, load_toml
-from slumplab.labdata.units import parse_quantity
 from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, Scene, cylinder_height,
-                            paper_scene)
+                            paper_scene, warn_if_no_arrest)
 from slumplab.model.scene import (GROWTH_COPIES, MAX_DEPTH, MAX_GRAIN, MEMORY_LIMIT_BYTES,
                                   MIN_LENGTH, ORDERS)
 
-from .units import si as _si
+from .units import parse_quantity_of
+from .units import si
 
 #: The paper's defaults (Section II and III), as the user would write them.
 PAPER_DEFAULTS = {
@@ -46,19 +46,25 @@ PAPER_DEFAULTS = {
     "order": 1,
 }
 
-#: option -> (dimensionality pint checks, SI unit, an example unit for hints)
+#: option -> (SI unit, whose kind the value must have; an example unit for hints)
 _QUANTITIES = {
-    "r0": ("[length]", "m", "cm"), "h0": ("[length]", "m", "cm"),
-    "dx": ("[length]", "m", "mm"), "grain": ("[length]", "m", "um"),
-    "edge": ("[length]", "m", "mm"), "release_x": ("[length]", "m", "m"),
-    "mass": ("[mass]", "kg", "kg"), "bulk_density": ("[mass] / [length] ** 3", "kg/m^3", "g/cm^3"),
-    "slope": ("radian", "rad", "deg"), "delta": ("radian", "rad", "deg"),
-    "delta_s": ("radian", "rad", "deg"), "delta_2": ("radian", "rad", "deg"),
-    "t_max": ("[time]", "s", "s"), "max_memory": ("byte", "B", "GiB"),
+    "r0": ("m", "cm"), "h0": ("m", "cm"), "dx": ("m", "mm"), "grain": ("m", "um"),
+    "edge": ("m", "mm"), "release_x": ("m", "m"), "mass": ("kg", "kg"),
+    "bulk_density": ("kg/m^3", "g/cm^3"), "slope": ("rad", "deg"), "delta": ("rad", "deg"),
+    "delta_s": ("rad", "deg"), "delta_2": ("rad", "deg"), "t_max": ("s", "s"),
+    "max_memory": ("B", "GiB"),
 }
 #: options that are bare numbers (integers for the grid)
 _NUMBERS = {"nx": True, "ny": True, "cfl": False, "i0": False, "order": True}
-FRICTIONS = ("coulomb", "mui", "none")
+FRICTIONS = ("coulomb", "mu_i", "none")
+#: Other spellings of a friction law accepted on input (the tables and the API say ``mu_i``).
+FRICTION_ALIASES = {"mui": "mu_i"}
+
+
+def friction_name(text: str) -> str:
+    """The canonical name of a friction law as typed (``"mui"`` -> ``"mu_i"``; case ignored)."""
+    key = str(text).strip().lower()
+    return FRICTION_ALIASES.get(key, key)
 
 #: options that describe the grid and the run, not the release (their defaults are not
 #: reported as "filled from the paper" by :attr:`SceneRequest.release_defaults_used`)
@@ -98,53 +104,38 @@ def quantity(name: str, value, *, cli: bool = True) -> pint.Quantity:
         If the unit is missing (the message suggests one of the right dimension) or of the
         wrong dimensionality, or the value is not a string or quantity at all.
     """
-    want, _, example = _QUANTITIES[name]
+    unit, example = _QUANTITIES[name]
     opt = flag(name, cli)
-    if isinstance(value, pint.Quantity):
-        q = value
-    else:
+    if not isinstance(value, pint.Quantity):
         bare = _bare_number(value)
         if bare is not None:
             raise SceneInputError(f"{opt}: no unit in {bare!r} (write e.g. '{bare} {example}')")
         if not isinstance(value, str):
             raise SceneInputError(f"{opt}: expected a quantity with its unit such as "
                                   f"'1 {example}', got {type(value).__name__} {value!r}"[:200])
-        try:
-            q = parse_quantity(value)
-        except (ValueError, pint.PintError) as exc:
-            raise SceneInputError(f"{opt}: {exc}") from None
-    if want == "radian":
-        if not q.is_compatible_with("rad") or q.unitless:
-            raise SceneInputError(f"{opt}: {value!r} is not an angle (write e.g. '10 deg')")
-    elif want == "byte":
-        if not q.is_compatible_with("byte") or q.unitless:
-            raise SceneInputError(f"{opt}: {value!r} is not an amount of memory (write e.g. "
-                                  "'16 GiB')")
-    elif not q.check(want):
-        raise SceneInputError(f"{opt}: {value!r} has units of {q.units:~}, expected {want} "
-                              f"(e.g. '1 {example}')")
-    return q
+    return parse_quantity_of(value, unit, example=f"1 {example}", name=opt,
+                             error=SceneInputError)
 
 
-def si(name: str, value, *, cli: bool = True) -> float:
+def option_si(name: str, value, *, cli: bool = True) -> float:
     """The SI magnitude of an option (parsed and checked by :func:`quantity`), finite."""
-    v = _si(quantity(name, value, cli=cli), _QUANTITIES[name][1])
+    v = si(quantity(name, value, cli=cli), _QUANTITIES[name][0])
     if not math.isfinite(v):
         raise SceneInputError(f"{flag(name, cli)}: {value!r} is not finite in SI units "
-                              f"({_QUANTITIES[name][1]})")
+                              f"({_QUANTITIES[name][0]})")
     return v
 
 
 def _positive(name: str, value, *, cli: bool, upper: float | None = None,
               lower: float | None = None) -> float:
     """A positive SI value, at most ``upper`` and at least ``lower`` when given."""
-    v = si(name, value, cli=cli)
+    v = option_si(name, value, cli=cli)
     if not v > 0 or (upper is not None and v > upper):
-        rng = f"positive and at most {upper:g} {_QUANTITIES[name][1]}" if upper else "positive"
+        rng = f"positive and at most {upper:g} {_QUANTITIES[name][0]}" if upper else "positive"
         raise SceneInputError(f"{flag(name, cli)} must be {rng}, got {value!r}")
     if lower is not None and v < lower:
         raise SceneInputError(f"{flag(name, cli)} must be at least {lower:g} "
-                              f"{_QUANTITIES[name][1]}, got {value!r}")
+                              f"{_QUANTITIES[name][0]}, got {value!r}")
     return v
 
 
@@ -162,7 +153,7 @@ def _number(name: str, value, *, cli: bool) -> float | int:
 
 
 def _angle(name: str, value, *, cli: bool) -> float:
-    v = si(name, value, cli=cli)
+    v = option_si(name, value, cli=cli)
     if not 0 <= v < math.pi / 2:
         raise SceneInputError(f"{flag(name, cli)} must lie in [0, 90) deg, got {value!r}")
     return v
@@ -252,8 +243,8 @@ class SceneRequest:
             need += ["mass", "bulk_density"]
         kind = given.get("friction", PAPER_DEFAULTS["friction"])
         if isinstance(kind, str):
-            need += {"coulomb": ["delta"], "mui": ["delta_s", "delta_2", "i0"]}.get(
-                kind.lower(), [])
+            need += {"coulomb": ["delta"], "mu_i": ["delta_s", "delta_2", "i0"]}.get(
+                friction_name(kind), [])
         return {k: PAPER_DEFAULTS[k] for k in PAPER_DEFAULTS if k in need and k not in given}
 
     @property
@@ -268,11 +259,11 @@ class SceneRequest:
         fr = o["friction"]
         if isinstance(fr, (Coulomb, MuI, Frictionless)):
             return fr
-        kind = str(fr).lower() if isinstance(fr, str) else None
+        kind = friction_name(fr) if isinstance(fr, str) else None
         cli = self.cli
         if kind == "coulomb":
             return Coulomb(_angle("delta", o["delta"], cli=cli))
-        if kind == "mui":
+        if kind == "mu_i":
             ds = _angle("delta_s", o["delta_s"], cli=cli)
             d2 = _angle("delta_2", o["delta_2"], cli=cli)
             i0 = _number("i0", o["i0"], cli=cli)
@@ -308,7 +299,7 @@ class SceneRequest:
         if nx < 3 or ny < 1:
             raise SceneInputError(f"{flag('nx', cli)} must be at least 3 and {flag('ny', cli)} "
                                   f"at least 1, got {nx} and {ny}")
-        release_x = si("release_x", o["release_x"], cli=cli)
+        release_x = option_si("release_x", o["release_x"], cli=cli)
         if not 0 < release_x < nx * dx:
             raise SceneInputError(
                 f"{flag('release_x', cli)} {o['release_x']!r} puts the release outside the "
@@ -322,7 +313,7 @@ class SceneRequest:
                                   f"{', '.join(map(str, ORDERS))}, got {o['order']!r}")
         scene_fields.setdefault("order", int(order))
         try:
-            return paper_scene(
+            scene = paper_scene(
                 h0, slope, friction, r0=r0,
                 grain_diameter=_positive("grain", o["grain"], cli=cli, lower=MIN_LENGTH,
                                          upper=MAX_GRAIN), dx=dx, nx=nx, ny=ny,
@@ -331,6 +322,8 @@ class SceneRequest:
             )
         except ValueError as exc:
             raise SceneInputError(str(exc)) from None
+        warn_if_no_arrest(scene.slope, scene.friction, stacklevel=2)
+        return scene
 
 
 def read_scene_toml(path: str | Path) -> dict:

@@ -20,12 +20,14 @@ from pathlib import Path
 from slumplab.labdata.schema import echo
 from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
+from slumplab.validation.jsonready import json_ready
 
 from ..cli import UsageError
 from ..outdir import OutputFolderError, prepare_output, staged_folder
-from .options import INTEGER, add_cache_options, add_order_option, cache_dir, parse_number
+from .options import (INTEGER, RESOLUTION_HELP, add_cache_options, add_order_option, cache_dir,
+                      friction_choice, parse_number)
 
-FRICTION_CHOICES = {"coulomb": ("coulomb",), "mui": ("mu_i",), "both": ("coulomb", "mu_i")}
+FRICTION_CHOICES = {"coulomb": ("coulomb",), "mu_i": ("mu_i",), "both": ("coulomb", "mu_i")}
 
 
 def register(subparsers) -> None:
@@ -34,7 +36,7 @@ def register(subparsers) -> None:
         description="Fit the friction law(s) to the measurements of the chosen experiments: "
                     "the paper's Table II sets first (which one wins), then a continuous "
                     "least-squares fit of the normalised residuals, with profile-likelihood "
-                    "95 %% intervals, the correlation of the mu(I) angles and whether each "
+                    "95 % intervals, the correlation of the mu(I) angles and whether each "
                     "parameter is identifiable from the data. Exit 2 on bad input.")
     p.add_argument("--store", metavar="DIR", help=f"user store folder (default: ${ENV_VAR})")
     sel = p.add_mutually_exclusive_group(required=True)
@@ -42,12 +44,14 @@ def register(subparsers) -> None:
     sel.add_argument("--group", metavar="KEY=VALUE",
                      help="every experiment whose catalogue column KEY equals VALUE, e.g. "
                           "material=ballotini-100 or slope='10 deg'")
-    p.add_argument("--friction", choices=tuple(FRICTION_CHOICES), default="both",
-                   help="law(s) to fit (default both)")
+    p.add_argument("--friction", type=friction_choice, choices=tuple(FRICTION_CHOICES),
+                   default="both",
+                   help="law(s) to fit: coulomb, mu_i ('mui' is accepted too) or both "
+                        "(default)")
     add_order_option(p, 2, "the calibration runs")
     p.add_argument("--resolution", metavar="R", default="standard",
-                   help="quick (10 mm), standard (5 mm, default), paper (2.5 mm) or a cell "
-                        "size with its unit; the fitted angles carry the grid's bias")
+                   help=RESOLUTION_HELP + " (default standard); the fitted angles carry the "
+                        "grid's bias")
     p.add_argument("--bounds", metavar="NAME=LO:HI", action="append", default=[],
                    help="narrow a parameter's range in degrees, e.g. delta=25:35 "
                         "(repeatable); must stay inside physics (above the slope + 0.5 deg, "
@@ -179,7 +183,7 @@ def run(args) -> int:
     laws = FRICTION_CHOICES[args.friction]
     free = tuple(dict.fromkeys(args.free))
     if free and "mu_i" not in laws:
-        raise UsageError(f"--free {', '.join(free)} applies to mu(I) only (--friction mui "
+        raise UsageError(f"--free {', '.join(free)} applies to mu(I) only (--friction mu_i "
                          "or both)")
     bounds = _parse_bounds(args.bounds, laws, free)
     bayes = _bayes_options(args)
@@ -236,17 +240,12 @@ def run(args) -> int:
                     if result.get("saved") else "")
             raise UsageError(f"--out: {exc}{kept}") from None
     if args.json:
-        print(json.dumps(_clean(result), indent=1))
+        print(json.dumps(json_ready(result), indent=1))
     else:
         print(summary_text(result))
         if out is not None:
             print(f"results in {args.out}")
     return 0
-
-
-def _clean(obj):
-    from slumplab.validation.calibration.save import json_ready
-    return json_ready(obj)
 
 
 def _num(v) -> str:
@@ -350,7 +349,7 @@ def write_outputs(result: dict, out: Path, before_rename=None) -> None:
         figs = FC.write_figures(result, stage)
         if before_rename is not None:
             before_rename()
-        (stage / "calibration.json").write_text(json.dumps(_clean(result), indent=1),
+        (stage / "calibration.json").write_text(json.dumps(json_ready(result), indent=1),
                                                 encoding="utf-8")
         md = ["# Friction calibration", ""]
         md += [escape_markdown(line) + "\n" for line in summary_text(result).split("\n")]

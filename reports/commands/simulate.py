@@ -17,13 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from slumplab.reports.cli import UsageError
+from slumplab.validation.jsonready import json_ready
 
 from ..outdir import OutputFolderError, prepare_output, staged_folder
-from .options import INTEGER, REAL
+from .options import INTEGER, REAL, RESOLUTION_HELP, friction_choice
 
 #: CLI option -> SceneRequest key.
 _OPTIONS = ("mass", "h0", "r0", "bulk_density", "slope", "friction", "delta", "delta_s",
-            "delta_2", "i0", "grain", "dx", "nx", "ny", "release_x", "t_max", "cfl", "order")
+            "delta_2", "i0", "grain", "nx", "ny", "release_x", "t_max", "cfl", "order")
 
 
 def register(sub) -> None:
@@ -34,38 +35,73 @@ def register(sub) -> None:
                     "100um. Defaults are the paper's (r0 5 cm, bulk density 1.4 g/cm^3, "
                     "dx 2.5 mm, 800 x 480 cells, M = 0.5 kg, slope 10 deg, Coulomb 30 deg).",
     )
-    p.add_argument("scene", nargs="?", help="scene TOML file (keys as the options below)")
-    p.add_argument("--mass", help="released mass, e.g. 0.5kg (sets h0 from r0 and bulk density)")
-    p.add_argument("--h0", help="column height, e.g. 4.3cm (overrides --mass)")
-    p.add_argument("--r0", help="column radius (default 5cm)")
-    p.add_argument("--bulk-density", dest="bulk_density", help="default 1.4g/cm^3")
-    p.add_argument("--slope", help="plane inclination, e.g. 10deg")
-    p.add_argument("--friction", choices=("coulomb", "mui", "none"))
-    p.add_argument("--delta", help="Coulomb friction angle (default 30deg)")
-    p.add_argument("--delta-s", dest="delta_s", help="mu(I) delta_s (default 24deg)")
-    p.add_argument("--delta-2", dest="delta_2", help="mu(I) delta_2 (default 30deg)")
-    p.add_argument("--i0", type=REAL, help="mu(I) I0 (default 0.3)")
-    p.add_argument("--grain", help="grain diameter (default 100um)")
-    p.add_argument("--dx", help="cell size (default 2.5mm)")
-    p.add_argument("--nx", type=INTEGER, help="cells down-slope (default 800)")
-    p.add_argument("--ny", type=INTEGER, help="cells across (default 480)")
-    p.add_argument("--release-x", dest="release_x", help="column axis from the up-slope edge (0.5m)")
-    p.add_argument("--t-max", dest="t_max", help="time limit (default 30s)")
-    p.add_argument("--cfl", type=REAL, help="Courant number (default 0.45, at most 0.5)")
+    p.add_argument("scene", nargs="?", metavar="SCENE.toml",
+                   help="scene TOML file (keys as the options below)")
+    p.add_argument("--mass", metavar="M", help="released mass, e.g. 0.5kg (sets h0 from r0 "
+                                               "and bulk density; default 0.5kg)")
+    p.add_argument("--h0", metavar="H", help="column height, e.g. 4.3cm (overrides --mass)")
+    p.add_argument("--r0", metavar="R", help="column radius (default 5cm)")
+    p.add_argument("--bulk-density", dest="bulk_density", metavar="RHO",
+                   help="bulk density of the released grains (default 1.4g/cm^3)")
+    p.add_argument("--slope", metavar="ANGLE", help="plane inclination, e.g. 10deg (default)")
+    p.add_argument("--friction", type=friction_choice, choices=("coulomb", "mu_i", "none"),
+                   help="friction law: coulomb (default; angle --delta), mu_i (angles "
+                        "--delta-s, --delta-2 and --i0; 'mui' is accepted too) or none")
+    p.add_argument("--delta", metavar="ANGLE", help="Coulomb friction angle (default 30deg)")
+    p.add_argument("--delta-s", dest="delta_s", metavar="ANGLE",
+                   help="mu(I) delta_s (default 24deg)")
+    p.add_argument("--delta-2", dest="delta_2", metavar="ANGLE",
+                   help="mu(I) delta_2 (default 30deg)")
+    p.add_argument("--i0", type=REAL, metavar="I0", help="mu(I) I0 (default 0.3)")
+    p.add_argument("--grain", metavar="D", help="grain diameter (default 100um)")
+    p.add_argument("--resolution", "--dx", dest="resolution", metavar="R",
+                   help=RESOLUTION_HELP + "; the grid covers the paper's 2 m x 1.2 m plane "
+                        "unless --nx/--ny say otherwise (default: paper, 2.5 mm in 800 x 480 "
+                        "cells, the grid whose runs validate's default judges: its standard "
+                        "5 mm halved)")
+    p.add_argument("--nx", type=INTEGER, metavar="N", help="cells down-slope (default: the "
+                                                           "plane's length at the cell size)")
+    p.add_argument("--ny", type=INTEGER, metavar="N", help="cells across (default: the "
+                                                           "plane's width at the cell size)")
+    p.add_argument("--release-x", dest="release_x", metavar="X",
+                   help="column axis from the up-slope edge (default 0.5m)")
+    p.add_argument("--t-max", dest="t_max", metavar="T", help="time limit (default 30s)")
+    p.add_argument("--cfl", type=REAL, metavar="C",
+                   help="Courant number (default 0.45, at most 0.5)")
     p.add_argument("--order", type=INTEGER, choices=(1, 2),
                    help="spatial order: 1, the paper's first-order Godunov scheme (default, "
                         "as the paper ran it), or 2, MUSCL (minmod slopes, Heun's method), "
                         "the order 'slumplab validate' and 'calibrate' use")
-    p.add_argument("--edge", help="depth that marks the deposit edge (default 1 mm, the "
+    p.add_argument("--edge", metavar="H", help="depth that marks the deposit edge (default 1 mm, the "
                                   "paper's outermost model contour, or one grain if larger)")
-    p.add_argument("--max-memory", dest="max_memory",
+    p.add_argument("--max-memory", dest="max_memory", metavar="BYTES",
                    help="refuse a grid whose initial arrays need more than this (default 4GiB)")
-    p.add_argument("--out", help="folder for the final deposit (deposit.nc, NetCDF) and a "
+    p.add_argument("--out", metavar="DIR", help="folder for the final deposit (deposit.nc, NetCDF) and a "
                                  "contour map (deposit.png), written whole or not at all; "
                                  "an existing one is replaced only if it is an earlier "
                                  "simulate output")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+def _cell_size(text: str, options: dict) -> dict:
+    """``dx`` (and the grid over the paper's plane, where ``options`` names no ``nx``/``ny``)
+    for ``--resolution``: a preset (quick, standard, paper) or a cell size with its unit.
+
+    A text that is not a positive length is passed on as ``dx`` as it is, so that the
+    scene's own check names it (``--dx must be positive``)."""
+    from slumplab.validation.cases import RESOLUTIONS, Resolution
+    from slumplab.validation.units import UnitInputError, parse_length
+
+    key = text.strip().lower()
+    try:
+        dx = RESOLUTIONS[key] if key in RESOLUTIONS else parse_length(text)
+    except UnitInputError:
+        return {"dx": text}
+    nx, ny = Resolution(key, dx).grid
+    out = {"dx": f"{dx!r} m"}
+    out.update({k: v for k, v in (("nx", nx), ("ny", ny)) if k not in options})
+    return out
 
 
 def _summary(result, h_edge: float) -> dict:
@@ -97,6 +133,8 @@ def run(args) -> int:
     try:
         options = read_scene_toml(args.scene) if args.scene else {}
         options.update({k: getattr(args, k) for k in _OPTIONS if getattr(args, k) is not None})
+        if args.resolution is not None:
+            options.update(_cell_size(args.resolution, options))
         request = SceneRequest(options)
         scene = request.scene()
         h_edge = (edge_threshold(args.edge) if args.edge
@@ -110,7 +148,7 @@ def run(args) -> int:
             out = prepare_output(args.out, "simulate")         # before the run: fail fast
         except OutputFolderError as exc:
             raise UsageError(f"--out: {exc}") from None
-    result = simulate(scene)
+    result = simulate(scene, progress=Progress())
     summary = _summary(result, h_edge)
     summary["defaults_used"] = request.defaults_used
     if out is not None:
@@ -120,25 +158,34 @@ def run(args) -> int:
         except (OutputFolderError, OSError) as exc:
             raise UsageError(f"--out: {exc}") from None
     if args.json:
-        print(json.dumps(_finite(summary), default=_json_default))
+        print(json.dumps(json_ready(summary)))
     else:
         _print(result, summary)
     return 0 if result.status != "failed" else 1
 
 
-def _finite(obj):
-    """NaN and infinities as null (JSON has no NaN)."""
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+class Progress:
+    """Prints a run's simulated time on stderr once it has run for :attr:`after` seconds of
+    wall time, then every :attr:`every` seconds (a short run prints nothing)."""
 
+    after = 3.0
+    every = 5.0
 
-def _json_default(obj):
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    raise TypeError(obj)
+    def __init__(self):
+        import time
+        self._clock = time.perf_counter
+        self._start = self._clock()
+        self._last = None
+
+    def __call__(self, t: float, t_max: float, steps: int) -> None:
+        import sys
+        now = self._clock()
+        if now - self._start < self.after or (self._last is not None
+                                              and now - self._last < self.every):
+            return
+        self._last = now
+        print(f"slumplab simulate: t = {t:.3g} s of t_max = {t_max:.3g} s, {steps} steps, "
+              f"{now - self._start:.0f} s", file=sys.stderr, flush=True)
 
 
 def _fmt(v, unit="", scale=1.0, digits=4):
@@ -170,38 +217,69 @@ def _save(result, summary: dict, out: Path) -> None:
     NetCDF3 through scipy: scipy is already a dependency, so a fresh install writes and
     reads the file without the HDF5 libraries that the netCDF4 / h5netcdf backends need.
     """
+    from slumplab._version import __version__, software_versions
+
     ds = result.to_xarray()
-    ds.attrs["summary"] = json.dumps(_finite(summary), default=_json_default)
+    ds.attrs["summary"] = json.dumps(json_ready(summary))
+    ds.attrs["slumplab_version"] = __version__
+    ds.attrs["versions"] = json.dumps(software_versions())
     ds.attrs["edge_threshold_m"] = float(summary.get("edge_threshold_m", math.nan))
     ds.to_netcdf(out / "deposit.nc", engine="scipy", format="NETCDF3_64BIT")
     _contour_png(result, out / "deposit.png")
 
 
 def _contour_png(result, path: Path) -> None:
-    import matplotlib
+    fig = deposit_figure(result)
+    if fig is not None:
+        fig.savefig(path, format="png")
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def deposit_figure(result):
+    """The deposit's depth contours at round levels, the scene in the title (a
+    :class:`matplotlib.figure.Figure`), or None when no material is left on the plane."""
+    from matplotlib.figure import Figure
+
+    from ..figures import round_levels
 
     h = result.h
     wet = np.argwhere(h > 0)
     if not len(wet):  # everything left the plane: no map to draw
-        return
+        return None
     i0, j0 = np.maximum(wet.min(axis=0) - 4, 0)
     i1, j1 = np.minimum(wet.max(axis=0) + 5, h.shape)
     x, y = result.x[i0:i1], result.y[j0:j1]
-    with plt.rc_context({"figure.dpi": 110}):
-        fig, ax = plt.subplots(figsize=(6, 4.5))
-        step = max(1e-3, float(h.max()) / 20)  # 1 mm, or 20 levels for a deep deposit
-        levels = np.arange(step, max(h.max(), 2 * step) + step, step)
-        cs = ax.contour(x * 100, y * 100, h[i0:i1, j0:j1].T * 1000, levels=levels * 1000,
-                        linewidths=0.7, cmap="viridis")
-        fig.colorbar(cs, ax=ax, label="depth [mm]")
-        ax.set_aspect("equal")
-        ax.set_xlabel("x, down-slope from the release axis [cm]")
-        ax.set_ylabel("y, across [cm]")
-        ax.set_title(f"final deposit ({result.status}), contour interval {step * 1000:.3g} mm")
-        try:
-            fig.savefig(path, format="png")
-        finally:
-            plt.close(fig)
+    fig = Figure(figsize=(6, 4.5), dpi=110, layout="constrained")
+    ax = fig.add_subplot()
+    levels = round_levels(float(h.max()), 10)
+    if not len(levels):
+        levels = np.array([float(h.max())])
+    step = levels[1] - levels[0] if len(levels) > 1 else levels[0]
+    cs = ax.contour(x * 100, y * 100, h[i0:i1, j0:j1].T * 1000, levels=levels * 1000,
+                    linewidths=0.7, cmap="viridis")
+    fig.colorbar(cs, ax=ax, label="depth [mm]")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, down-slope from the release axis [cm]")
+    ax.set_ylabel("y, across [cm]")
+    ax.set_title(f"{scene_text(result.scene)}\nfinal deposit ({result.status}), "
+                 f"contours every {step * 1000:.3g} mm", fontsize=9)
+    return fig
+
+
+def scene_text(scene) -> str:
+    """A scene in two lines for a figure title: release and slope; friction and grid."""
+    from slumplab.model import Coulomb, MuI
+
+    deg = math.degrees
+    fr = scene.friction
+    if isinstance(fr, Coulomb):
+        law = f"Coulomb delta = {deg(fr.delta):.3g} deg"
+    elif isinstance(fr, MuI):
+        law = (f"mu(I) delta_s = {deg(fr.delta_s):.3g} deg, delta_2 = {deg(fr.delta_2):.3g} "
+               f"deg, I0 = {fr.I0:.3g}")
+    else:
+        law = "no friction"
+    rel = scene.releases[0] if getattr(scene, "releases", None) else None
+    column = (f"column h0 = {rel.height * 100:.3g} cm, r0 = {rel.radius * 100:.3g} cm, "
+              if hasattr(rel, "height") and hasattr(rel, "radius") else "")
+    return (f"{column}slope {deg(scene.slope):.3g} deg\n{law}, dx = {scene.dx * 1000:.3g} mm, "
+            f"order {scene.order}")

@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from slumplab.labdata.schema import echo
+from slumplab.validation.jsonready import json_ready
 
 from ..cli import UsageError
 from ..outdir import OutputFolderError, prepare_output, staged_folder
@@ -39,7 +40,9 @@ def register(subparsers) -> None:
                     "spacings 10, 5, 2.5, 1.25 mm with every scheme option, each release also "
                     "once at a finer reference grid (order 2); report errors against it, "
                     "observed orders, cost laws, the Pareto front, the cheapest setting per "
-                    "tolerance and per accuracy (1, 2, 5 %%) and the cost of each effect.")
+                    "tolerance and per accuracy (1, 2, 5 %) and the cost of each effect.  "
+                    "--finest and --coarsest bound the ladder of cell sizes the study runs, "
+                    "so they are two lengths, not one --resolution.")
     c.add_argument("--finest", metavar="DX", default="1.25mm",
                    help="finest grid spacing with its unit (default 1.25mm; 2.5mm for a quicker run)")
     c.add_argument("--coarsest", metavar="DX", default="10mm",
@@ -97,11 +100,6 @@ def _progress(args):
     if args.quiet:
         return None
     return lambda line: print(line, file=sys.stderr, flush=True)
-
-
-def _jsonable(obj):
-    from slumplab.validation.calibration.save import json_ready
-    return json_ready(obj)
 
 
 def _fmt(v, spec=".3g") -> str:
@@ -213,7 +211,7 @@ def run_cost(args) -> int:
                              effects=not args.no_effects, effect_rounds=args.effect_rounds,
                              threads=args.threads, progress=_progress(args),
                              reference_dx=ref_dx)
-    d = _jsonable(study.as_dict())
+    d = json_ready(study.as_dict())
     if out is not None:
         _staged(out, "study cost", lambda stage: _write_cost(stage, d))
     if args.json:
@@ -346,7 +344,7 @@ def run_stability(args) -> int:
                                   order=args.order, **overrides)
     if only is not None and not study.rows:
         raise UsageError(f"--cases {args.cases!r} selects no case")
-    d = _jsonable(study.as_dict())
+    d = json_ready(study.as_dict())
     if out is not None:
         from ..markdown import stability_study_markdown
 

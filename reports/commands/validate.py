@@ -26,7 +26,7 @@ from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
-from .options import INTEGER, REAL, add_cache_options, add_order_option, cache_dir
+from .options import INTEGER, REAL, RESOLUTION_HELP, add_cache_options, add_order_option, cache_dir
 from ..outdir import MARKER, OutputFolderError, prepare_output, staged_folder
 
 DEFAULT_OUT_ROOT = Path("slumplab-out")
@@ -71,8 +71,7 @@ def register(subparsers) -> None:
     add_order_option(p, 2, "the validation tier's runs (the reproduction tier keeps the "
                            "paper's order 1)")
     p.add_argument("--resolution", metavar="R", default="standard",
-                   help="quick (10 mm), standard (5 mm, default), paper (2.5 mm) or a cell "
-                        "size with its unit, e.g. 4mm; with --uncertainty numerical or full "
+                   help=RESOLUTION_HELP + " (default standard); with --uncertainty numerical or full "
                         "the verdicts judge the runs at half this size.  What each costs and "
                         "buys: 'slumplab study cost'")
     p.add_argument("--accuracy", metavar="F", type=REAL,
@@ -87,7 +86,7 @@ def register(subparsers) -> None:
     p.add_argument("--full-sweep", action="store_true",
                    help="every Table II set on every experiment (default: the best fit per "
                         "slope, and all Table II sets only where measurements exist)")
-    p.add_argument("--tiers", default="verification,reproduction,validation",
+    p.add_argument("--tiers", metavar="TIERS", default="verification,reproduction,validation",
                    help="tiers to run (comma-separated; default all three)")
     p.add_argument("--experiments", metavar="IDS", help="comma-separated experiment ids")
     p.add_argument("--params", metavar="NAME",
@@ -106,18 +105,6 @@ def register(subparsers) -> None:
 
 
 # --------------------------------------------------------------------------- the command
-#: How many "will not stop" warnings validate prints before it counts the rest.
-NAMED_WARNINGS = 10
-
-
-def _warn_not_stopping(lines: list[str]) -> None:
-    for line in lines[:NAMED_WARNINGS]:
-        print(f"slumplab validate: warning: {line}", file=sys.stderr)
-    if len(lines) > NAMED_WARNINGS:
-        print(f"slumplab validate: warning: ... and {len(lines) - NAMED_WARNINGS} more "
-              "experiments where a set will not stop the mass", file=sys.stderr)
-
-
 def _stamp() -> str:
     return time.strftime("%Y%m%d-%H%M%S") + f"-{os.getpid()}"
 
@@ -125,7 +112,7 @@ def _stamp() -> str:
 def run(args) -> int:
     from slumplab.validation import tolerances as tolmod
     from slumplab.labdata.paramsets import load_saved_set
-    from slumplab.validation.cases import param_sets_of, parse_resolution, stopping_warnings
+    from slumplab.validation.cases import param_sets_of, parse_resolution
     from slumplab.validation.engine import EngineError
     from slumplab.validation.harness import TIERS, HarnessError, run_harness, write_results
     from slumplab.validation.units import UnitInputError, parse_time
@@ -176,8 +163,6 @@ def run(args) -> int:
             unknown = [e for e in experiments if e not in known]
             if unknown:
                 raise UsageError(f"--experiments: unknown {unknown}")
-        if params:
-            _warn_not_stopping(stopping_warnings(store, params, experiments))
     except (StoreError, TableError, OSError) as exc:
         raise UsageError(str(exc)) from None
     out_arg = args.out if args.out is not None else DEFAULT_OUT_ROOT / f"validate-{_stamp()}"

@@ -184,23 +184,13 @@ def test_a_name_that_differs_only_by_case_is_refused(tmp_path, capsys):
     assert saved_set_names(store) == ["fs1"]
 
 
-def test_a_set_that_cannot_stop_the_mass_is_named_in_a_warning(tmp_path, monkeypatch,
-                                                               capsys):
-    from slumplab.reports.cli import main
-    from slumplab.validation import harness
-
-    def _ran(*_a, **_k):
-        raise RuntimeError("stop here")
+def test_a_saved_set_that_cannot_stop_the_mass_is_named_in_a_warning(tmp_path):
+    from slumplab.model.arrest import NoArrestWarning
+    from slumplab.validation.cases import build_cases, param_sets_of, parse_resolution
 
     store = open_store(tmp_path / "store")
-    low = {**COULOMB_ROW, "delta": 5.0}
-    save_set(store, "slippery", [low], {})
-    monkeypatch.setattr(harness, "run_harness", _ran)
-    code = main(["validate", "--store", str(tmp_path / "store"), "--params", "slippery",
-                 "--experiments", "maeno2013-d100-M0.5-th10,maeno2013-d100-M0.5-th00",
-                 "--quiet", "--out", str(tmp_path / "out")])
-    err = capsys.readouterr().err
-    assert code == 3                         # the stand-in harness: the warning came first
-    assert ("warning: parameter set sand-coulomb: friction at rest 5 deg does not exceed "
-            "the 10 deg slope of maeno2013-d100-M0.5-th10: the mass will not stop") in err
-    assert "th00" not in err.split("internal error")[0]        # 0 deg: it stops
+    save_set(store, "slippery", [{**COULOMB_ROW, "delta": 5.0}], {})
+    params = param_sets_of(load_saved_set(store, "slippery"))
+    with pytest.warns(NoArrestWarning, match="maeno2013-d100-M0.5-th10 with sand-coulomb"):
+        build_cases(store, parse_resolution("quick"), experiments=["maeno2013-d100-M0.5-th10"],
+                    params=params)

@@ -96,6 +96,7 @@ def test_console_summary_is_rendered_from_the_model():
                            "1"]
     fails = [line for line in lines if line.strip().startswith("FAIL")]
     assert len(fails) == 1 and "e/far x_d" in fails[0] and "tolerance 0.1" in fails[0]
+    assert "predicted [m] 0.5" in fails[0] and "abs. error [m] 0.2" in fails[0]
 
 
 def test_sections_can_be_added_and_detail_stays_out_of_markdown():
@@ -106,8 +107,12 @@ def test_sections_can_be_added_and_detail_stays_out_of_markdown():
     md, page = render_markdown(doc), render_html(doc)
     assert "## Uncertainty budget" in md and "| mass | 0.125 |" in md
     assert "only in html" in page and "only in html" not in md
-    # the not-measured row is an HTML-only detail; the compared rows are in both
-    assert "no front series measured" in page and "no front series measured" not in md
+    # the not-measured rows are counted in both, listed in the HTML page only
+    assert "| e | 1 | 1 | no front series measured (front_rmse) |" in md
+    assert "<td>no front series measured</td>" in page
+    assert "| e/far | e | mu_i | delta_s=22 | front_rmse |" not in md
+    assert "<td>e/far</td><td>e</td><td>mu_i</td><td>delta_s=22</td><td>front_rmse</td>" \
+        in page
     assert "too long" in md
     with pytest.raises(KeyError):
         doc.section("nope")
@@ -157,9 +162,9 @@ def test_figures_take_ax_and_return_it():
     assert matplotlib.rcParams["axes.grid"] is False   # the style was not left global
 
 
-def test_figures_rendered_in_forked_processes_are_those_rendered_here(monkeypatch):
-    """render_png_base64: the same PNG bytes, in the order given, forked or not; a forked
-    process that dies leaves the figures to be rendered here."""
+def test_figures_rendered_in_child_processes_are_those_rendered_here(monkeypatch):
+    """render_png_base64: the same PNG bytes, in the order given, in spawned children or
+    not; a child that dies leaves the figures to be rendered here."""
     with F.style():
         figs = []
         for k in range(3):
@@ -172,11 +177,11 @@ def test_figures_rendered_in_forked_processes_are_those_rendered_here(monkeypatc
     assert F.render_png_base64(figs, processes=1) == here
     assert F.render_png_base64(figs, processes=2) == here
 
-    monkeypatch.setattr(F, "_render_one", _die)
+    monkeypatch.setattr(F, "_render_pickled", _die)
     assert F.render_png_base64(figs, processes=2) == here
 
 
-def _die(i):  # a forked renderer that dies (module level: it is sent by name)
+def _die(blob):  # a child renderer that dies (module level: it is sent by name)
     import os
     os._exit(1)
 
@@ -199,3 +204,75 @@ def test_versions_in_results_json_and_the_report_footer(tmp_path):
     assert f"<footer class='small'><hr>{line}</footer>" in page
     assert page.index("<footer") > page.index("Validation")     # at the end, after the body
     assert md.rstrip().endswith(line)
+
+
+def _kind_rows():
+    return [
+        Row("validation", "e/s", "e", "coulomb", "delta=30", "x_d", 0.5, 0.4, 0.25, 0.1,
+            "fail", "long", "m", True, kind="relative"),
+        Row("validation", "e/s", "e", "coulomb", "delta=30", "x_up", 0.12, 0.1, 0.02, 0.005,
+            "fail", "long", "m", True, kind="absolute"),
+        Row("validation", "e/s", "e", "coulomb", "delta=30", "perimeter_iou", 0.93, math.nan,
+            0.93, 0.8, "pass", "agrees", "", True, kind="at_least"),
+    ]
+
+
+def test_comparison_tables_carry_units_and_both_error_kinds():
+    doc = build_document(_result(_kind_rows()))
+    tables = [b for b in doc.section("compared").blocks if isinstance(b, Table)]
+    assert [t.head[5:10] for t in tables] == [
+        ["predicted [m]", "measured [m]", "abs. error [m]", "rel. error [-]", "tolerance"],
+        ["predicted [-]", "measured [-]", "abs. error [-]", "rel. error [-]", "tolerance"]]
+    xd, xup = tables[0].text_rows()
+    assert xd[5:10] == ["0.5", "0.4", "0.1", "0.25", "relative ≤ 0.1"]
+    assert xup[5:10] == ["0.12", "0.1", "0.02", "0.2", "absolute ≤ 0.005 m"]
+    (iou,) = tables[1].text_rows()
+    assert iou[4:10] == ["perimeter_iou", "0.93", "", "", "", "≥ 0.8"]   # larger is better
+    assert "u_val [m]" in tables[0].head
+    md = render_markdown(doc)
+    assert "| predicted [m] |" in md and "≥ 0.8" in md
+
+
+def test_the_page_has_contents_folded_lists_and_a_sentence_per_tier():
+    rows = _rows() + [
+        Row("validation", f"e/s{k}", "e", "coulomb", "delta=30", "h_inf", 0.01, math.nan,
+            math.nan, 0.1, "not measured", "no pin depths measured", "m", False)
+        for k in range(3)]
+    doc = _doc(rows)
+    page = render_html(doc)
+    toc = page[page.index("<nav class='toc'>"):page.index("</nav>")]
+    for key in ("summary", "verification", "validation", "not_measured", "claims"):
+        assert f'href="#{key}"' in toc and f'id="{key}"' in page
+    # four comparisons without a measurement: counted per experiment, listed folded
+    counts = doc.section("not_measured").blocks[0]
+    assert counts.text_rows() == [
+        ["e", "4", "4", "no front series measured (front_rmse); no pin depths measured "
+                        "(h_inf)"]]
+    assert '<details id="not_compared"><summary>All 4 comparisons without a measurement' \
+        in page
+    sentences = [b.text for b in doc.section("summary").blocks if isinstance(b, Paragraph)]
+    assert sentences[:3] == [
+        "Verification: not run.",
+        "Reproduction: 0 of 1 comparisons pass; none fails; could not be decided: 1 not yet.",
+        "Validation: 1 of 6 comparisons pass; 1 fail (e/far x_d; 1 of them gated); could "
+        "not be decided: 4 not measured."]
+
+
+def test_a_figure_of_several_panels_spans_the_page():
+    from slumplab.reports.html import png_size
+
+    with F.style():
+        pngs = []
+        for ncols in (1, 3):
+            fig, axes = F.new_figure(ncols=ncols)
+            for ax in np.atleast_1d(axes):
+                ax.plot([0, 1], [0, 1])
+            pngs.append(F.to_png_base64(fig))
+    (w1, h1), (w3, h3) = png_size(pngs[0]), png_size(pngs[1])
+    assert w3 / h3 > w1 / h1
+    doc = _doc()
+    doc.sections.append(Section("figs", "figs", [ReportFigure("one", pngs[0]),
+                                                 ReportFigure("three", pngs[1])]))
+    page = render_html(doc)
+    assert '<figure><img alt="one"' in page and '<figure class="wide"><img alt="three"' in page
+    assert png_size("AAAA") == (0, 0)

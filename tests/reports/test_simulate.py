@@ -8,12 +8,13 @@ import math
 import numpy as np
 import pytest
 
+from slumplab._version import __version__, software_versions
 from slumplab.reports.cli import main
 from slumplab.reports.outdir import MARKER
 
 xr = pytest.importorskip("xarray")
 
-#: a coarse grid on the paper's plane (2 m x 1.2 m in 20 mm cells): a run takes milliseconds
+#: a coarse grid on the paper's plane (2 m x 1.2 m in 20 mm cells), so that runs are cheap
 GRID = ["--dx", "20mm", "--nx", "100", "--ny", "60"]
 
 
@@ -34,11 +35,15 @@ def test_simulate_writes_a_netcdf_with_units_on_every_variable(written):
         for name in ds.variables:
             assert ds[name].attrs.get("units"), name
             assert ds[name].attrs.get("long_name"), name
-        assert ds["h"].dims == ("x", "y") and ds.sizes == {"x": 100, "y": 60}
+        assert ds["h"].dims == ("y", "x") and ds.sizes == {"x": 100, "y": 60}   # CF order
         assert ds["h"].attrs["units"] == "m" and ds["hu"].attrs["units"] == "m2 s-1"
         scene = json.loads(ds.attrs["scene"])
         summary = json.loads(ds.attrs["summary"])
         assert ds.attrs["solver_version"]
+        # the version of slumplab and of the packages the numbers depend on, as results.json
+        assert ds.attrs["slumplab_version"] == __version__
+        assert json.loads(ds.attrs["versions"]) == software_versions()
+        assert json.loads(ds.attrs["versions"])["slumplab"] == __version__
         # x and y are cell centres from the release axis (0.5 m from the top, centred across)
         np.testing.assert_allclose(ds["x"].values, (np.arange(100) + 0.5) * 0.02 - 0.5)
         np.testing.assert_allclose(ds["y"].values, (np.arange(60) + 0.5) * 0.02 - 0.6)
@@ -59,8 +64,8 @@ def test_the_netcdf_holds_the_same_fields_as_the_solver(written):
     # the column height the command derived from 0.5 kg (checked above through the volume)
     res = simulate(paper_scene(h0, math.radians(10), Coulomb(math.radians(30)), dx=0.02,
                                nx=100, ny=60))
-    np.testing.assert_array_equal(h, res.h)
-    np.testing.assert_array_equal(hu, res.hu)
+    np.testing.assert_array_equal(h, res.h.T)     # stored (y, x), the solver holds (x, y)
+    np.testing.assert_array_equal(hu, res.hu.T)
 
 
 def test_json_summary_reports_the_paper_defaults_it_used(capsys):

@@ -1,6 +1,6 @@
 """A calibration's result as a friction parameter set of the user store, and back.
 
-:func:`save_fit` writes the fitted law(s) of a :func:`validation.calibration.intervals.calibrate`
+:func:`save_fit` writes the fitted law(s) of a :func:`validation.calibration.driver.calibrate`
 result with :func:`labdata.paramsets.save_set` (atomically, under the store lock; a name is
 replaced only with ``force``, the old version kept in the store's history).  The set holds
 one ``friction_sets`` row per law (``<name>-coulomb``, ``<name>-mu_i``) and a provenance
@@ -14,26 +14,13 @@ runs, profiles), so a report can show the set's provenance and draw its figures 
 
 from __future__ import annotations
 
-import math
 from datetime import datetime, timezone
 
 from slumplab.model import paper
+from slumplab.validation.jsonready import json_ready
 
 #: Format version of the provenance record.
 PROVENANCE_FORMAT = 1
-
-
-def json_ready(obj):
-    """A copy of ``obj`` with numpy scalars as Python numbers and non-finite floats as None."""
-    if isinstance(obj, dict):
-        return {str(k): json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
-        return json_ready(obj.item())
-    return obj
 
 
 def _interval_text(law_result: dict) -> str:
@@ -101,4 +88,4 @@ def save_fit(store, result: dict, name: str, *, force: bool = False,
                     force=force)
 
 
-__all__ = ["PROVENANCE_FORMAT", "json_ready", "set_rows", "provenance", "save_fit"]
+__all__ = ["PROVENANCE_FORMAT", "set_rows", "provenance", "save_fit"]
