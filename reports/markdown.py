@@ -16,13 +16,15 @@ from .document import cost_study_section, stability_study_section
 
 
 #: Characters a Markdown renderer would take as markup that can run code or load
-#: something (raw HTML ``<img onerror=...>``, entities, ``[text](javascript:...)`` links
-#: and ``![](...)`` images), and what each is written as instead; with ``|`` (a table cell's
-#: end) and line breaks.  Every text of a report, the user's own (names, a saved set's
-#: command line) included, goes through :func:`escape_markdown`.
-_MD_ESCAPES = str.maketrans({"&": "&amp;", "<": "&lt;", ">": "&gt;", "[": "\\[",
-                             "]": "\\]", "|": "\\|", "\\": "\\\\", "\n": " ",
-                             "\r": " "})
+#: something (raw HTML ``<img onerror=...>``, entities), and what each is written as
+#: instead; with ``|`` (a table cell's end) and line breaks.  Links and images
+#: (``[text](javascript:...)``, ``![](...)``, ``[ref]: url``) are broken at ``](`` and
+#: ``]:`` (:data:`_MD_LINKS`), so brackets elsewhere (``[m]`` in a header) stay as they
+#: are.  Every text of a report, the user's own (names, a saved set's command line)
+#: included, goes through :func:`escape_markdown`.
+_MD_ESCAPES = str.maketrans({"&": "&amp;", "<": "&lt;", ">": "&gt;", "|": "\\|",
+                             "\\": "\\\\", "\n": " ", "\r": " "})
+_MD_LINKS = re.compile(r"\]\s*([(:])")
 
 
 def escape_markdown(text: str) -> str:
@@ -36,7 +38,7 @@ def escape_markdown(text: str) -> str:
     -------
     str
     """
-    return str(text).translate(_MD_ESCAPES)
+    return _MD_LINKS.sub(lambda m: "]\\" + m.group(1), str(text).translate(_MD_ESCAPES))
 
 
 def _md(v) -> str:

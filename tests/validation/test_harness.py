@@ -250,7 +250,7 @@ def test_scheduler_without_dask_is_a_usage_error(tmp_path, capsys):
 
 # ------------------------------------------------------- one store version, bad experiments
 def test_an_experiment_that_cannot_be_built_is_a_failed_case_and_the_rest_run(
-        store_dir, cache_dir, tmp_path):
+        store_dir, cache, tmp_path):
     """Class 4: a release narrower than two cells of the grid is refused as a failed case
     with its reason; the other experiment of the same validate is judged as usual."""
     import shutil
@@ -268,7 +268,7 @@ def test_an_experiment_that_cannot_be_built_is_a_failed_case_and_the_rest_run(
     ingest(src, root)
     out = tmp_path / "out"
     code = main(["validate", "--store", str(root), "--out", str(out), "--cache",
-                 str(cache_dir), "--resolution", "quick", "--jobs", "1", "--quiet",
+                 str(cache), "--resolution", "quick", "--jobs", "1", "--quiet",
                  "--tiers", "validation", "--uncertainty", "none",
                  "--experiments", f"{EXP_ID},narrow-001"])
     assert code == 1
@@ -283,7 +283,7 @@ def test_an_experiment_that_cannot_be_built_is_a_failed_case_and_the_rest_run(
     assert "narrow-001" in (out / "report.md").read_text(encoding="utf-8")
 
 
-def test_one_store_version_per_validate(store_dir, cache_dir, tmp_path, monkeypatch):
+def test_one_store_version_per_validate(store_dir, cache, tmp_path, monkeypatch):
     """Class 10: the tables and their uncertainties are read once, before the runs; an
     ingest --force during the runs does not reach this validate's rows."""
     import shutil
@@ -307,7 +307,7 @@ def test_one_store_version_per_validate(store_dir, cache_dir, tmp_path, monkeypa
                       .pint.to("m").pint.magnitude.max())
     monkeypatch.setattr(harness, "run_scenes", runs_then_ingest)
     kw = dict(resolution=parse_resolution("quick"), n_jobs=1, tiers=["validation"],
-              experiments=[EXP_ID], quiet=True, uncertainty="none", cache_dir=cache_dir)
+              experiments=[EXP_ID], quiet=True, uncertainty="none", cache_dir=cache)
     res = run_harness(open_store(root), **kw)
     assert len(open_store(root).measurements(EXP_ID)["profile"]) == 2   # the new version
     h_inf = [r for r in res.rows if r.metric == "h_inf"]
