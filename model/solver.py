@@ -7,6 +7,7 @@ timing); the kernels in :mod:`model.kernels` own the arithmetic.
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -18,6 +19,13 @@ from .arrest import no_arrest_reason
 from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
 from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene
+
+# numba's OpenMP threads wait at the end of every parallel step.  GNU OpenMP spins there by
+# default, which on a machine whose cores other processes hold makes a threaded run
+# several times slower than one thread; waiting passively (asleep) keeps two threads at
+# least as fast as one.  It must be set before the OpenMP runtime starts (numba's first
+# parallel kernel); a value the user set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 #: Run statuses.
 ARRESTED = "arrested"
@@ -168,12 +176,7 @@ def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
     A frictionless scene runs the Coulomb kernel (with mu = 0), and the Coulomb kernel takes
     shape factors at run time, so ``gamma`` is True only for mu(I) with some shape factor
     other than 1: the effects that cost run time when compiled in are specialised, the
-    others are not.  Measured, not asserted (``python tools/kernel_ab.py c185c42``: these
-    kernels against the fully specialised ones of c185c42, interleaved in one process, on
-    one thread): the same bits, and times within the machine's noise (medians of 30 runs:
-    Coulomb 0.96-1.03, mu(I) 0.98-1.04, frictionless 1.02, Coulomb with shape factors 0.93,
-    the old kernels against themselves 0.92-1.00).  Shape factors at run time in the mu(I)
-    kernel too cost it about 7 % (a trial), so that one flag stays.
+    others are not (the same bits as fully specialised kernels; see docs/performance.md).
     """
     fr = scene.friction
     if isinstance(fr, (Frictionless, Coulomb)):
