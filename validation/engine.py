@@ -146,10 +146,33 @@ def simulate_scene(scene) -> RunRecord:
         return failed_record(key, f"{type(exc).__name__}: {exc}", scene)
 
 
-def _one_thread() -> None:
+def usable_cpus() -> int:
+    """The CPUs this process may run on: its affinity mask where the OS has one (a
+    container or ``taskset`` may allow fewer than the machine has), else ``os.cpu_count()``."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - macOS, Windows
+        return max(1, os.cpu_count() or 1)
+
+
+def threads_per_process(processes: int, cpus: int | None = None) -> int:
+    """numba threads for each of ``processes`` processes sharing ``cpus`` CPUs (default
+    :func:`usable_cpus`), so that processes x threads never exceeds the CPUs: at least 1,
+    and never more than numba was started with."""
+    cpus = usable_cpus() if cpus is None else max(1, int(cpus))
+    n = max(1, cpus // max(1, int(processes)))
     try:
         import numba
-        numba.set_num_threads(1)
+        n = min(n, numba.config.NUMBA_NUM_THREADS)
+    except Exception:  # pragma: no cover - numba is a dependency
+        pass
+    return n
+
+
+def _one_thread(threads: int = 1) -> None:
+    try:
+        import numba
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     except Exception:  # pragma: no cover - numba is a dependency
         pass
 
@@ -170,15 +193,16 @@ def _linux_death_signal() -> None:
         pass
 
 
-def worker_init() -> None:
-    """Initialiser of a pool worker: end when the parent ends; numba on one thread."""
+def worker_init(threads: int = 1) -> None:
+    """Initialiser of a pool worker: end when the parent ends; numba on ``threads`` threads
+    (the pool gives each worker its share of the CPUs, :func:`threads_per_process`)."""
     import multiprocessing
     parent = multiprocessing.parent_process()
     if parent is not None:
         _linux_death_signal()
         threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
                          name="slumplab-parent-watch").start()
-    _one_thread()
+    _one_thread(threads)
 
 
 @functools.lru_cache(maxsize=1)
@@ -365,8 +389,11 @@ def _run_pool(keys, scenes, n_jobs, finish, progress, timing=None) -> None:
     for k in order:
         by_variant.setdefault(kernel_flags(scenes[k]), []).append(k)
     t0 = time.monotonic()
-    with ProcessPoolExecutor(max_workers=min(n_jobs, len(keys)), mp_context=ctx,
-                             initializer=worker_init) as pool:
+    workers = min(n_jobs, len(keys))
+    # processes x threads <= CPUs: each worker takes its share (1 when there are at least
+    # as many workers as CPUs; more workers than CPUs only when the user asked for them)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init,
+                             initargs=(threads_per_process(workers),)) as pool:
         pending: dict = {}
         compiling: dict = {}
 
@@ -420,7 +447,9 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
     jobs : dict of str to slumplab.model.Scene
     cache : RunCache
     n_jobs : int, optional
-        Local worker processes (default ``os.cpu_count()``); 1 runs in this process.
+        Local worker processes (default: the CPUs this process may use, its affinity
+        mask); 1 runs in this process.  Each worker runs numba on its share of the CPUs,
+        so processes x threads never exceeds them unless ``n_jobs`` itself does.
     scheduler : str, optional
         Address of a Dask distributed scheduler; then Dask runs the scenes.
     progress : Progress, optional
@@ -460,7 +489,7 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
             progress.update(done=len(todo[key]), failed=len(todo[key]) * (rec.status == "failed"))
 
     keys = list(todo)
-    n_jobs = (os.cpu_count() or 1) if n_jobs is None else max(1, int(n_jobs))
+    n_jobs = usable_cpus() if n_jobs is None else max(1, int(n_jobs))
     if not keys:
         if scheduler:
             check_scheduler(scheduler)      # a bad address is an error, cached or not
@@ -472,10 +501,17 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
         compile_variants([scenes[k] for k in keys], processes=1)
         if timing is not None:
             timing["compile_s"] = time.monotonic() - t_compile
-        for k in keys:
-            if progress:
-                progress.update(running=1)
-            finish(k, simulate_scene(scenes[k]))
+        import numba
+        threads_before = numba.get_num_threads()
+        # one process: numba on at most the CPUs this process may use
+        _one_thread(min(threads_before, threads_per_process(1)))
+        try:
+            for k in keys:
+                if progress:
+                    progress.update(running=1)
+                finish(k, simulate_scene(scenes[k]))
+        finally:
+            numba.set_num_threads(threads_before)
     else:
         _run_pool(keys, scenes, n_jobs, finish, progress, timing)
     for k in keys:   # never silently missing
@@ -487,5 +523,6 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
 
 
 __all__ = ["EngineError", "Progress", "failed_record", "simulate_scene", "worker_init",
+           "usable_cpus", "threads_per_process",
            "run_scenes", "SCHEDULER_TIMEOUT_S", "WORKER_TIMEOUT_S", "solver_fingerprint",
            "scheduler_address", "check_scheduler"]
