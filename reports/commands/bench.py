@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import platform
 import statistics
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 from slumplab.model import paper
 
@@ -24,7 +28,17 @@ def register(sub) -> None:
     p.add_argument("--threads", type=NumberList(int, minimum=1), default="1,2", metavar="N,N",
                    help="thread counts, comma-separated (default 1,2)")
     p.add_argument("--repeat", type=Number(int, minimum=1), default=3, metavar="N",
-                   help="timed repetitions (median reported; default 3)")
+                   help="timed repetitions (minimum and median reported; default 3)")
+    p.add_argument("--orders", type=NumberList(int, minimum=1), default="1", metavar="N,N",
+                   help="orders of the paper cases, comma-separated (default 1; 1,2 also "
+                        "times them at second order on the same grid)")
+    p.add_argument("--baseline", default=None, metavar="PATH",
+                   help="instead, alternate this install's bench with another install's "
+                        "(PATH: its Python interpreter, or a virtual environment holding "
+                        "it) in one run, and print the ratios of their timings")
+    p.add_argument("--rounds", type=Number(int, minimum=1), default=3, metavar="N",
+                   help="with --baseline: rounds, each running both installs' bench once, "
+                        "in alternating order (default 3)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--peer", choices=("pyclaw",), default=None,
                    help="instead, run the same frictionless radial dam break (800 x 480, "
@@ -49,6 +63,25 @@ def bench_cases():
     }
 
 
+def cases_at(orders) -> dict:
+    """:func:`bench_cases` at each of ``orders``: order 1 under its own name, order n under
+    ``NAME_on`` (the same grid and release)."""
+    out = {}
+    for order in orders:
+        for name, sc in bench_cases().items():
+            out[name if order == 1 else f"{name}_o{order}"] = (
+                sc if sc.order == order else sc.with_(order=order))
+    return out
+
+
+def load_average() -> list | None:
+    """The system's 1, 5 and 15 minute load averages, or None where the OS has none."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):  # pragma: no cover - Windows
+        return None
+
+
 def wet_scene():
     """Fully wet grid: the paper cylinder on a 1 mm film everywhere, frictionless, 200 steps."""
     from slumplab.model import Frictionless, cylinder_height, paper_scene
@@ -64,13 +97,16 @@ def wet_scene():
 def run(args) -> int:
     if getattr(args, "peer", None):
         return run_peer(args)
+    if getattr(args, "baseline", None):
+        return run_baseline(args)
     import numba
 
     from slumplab.model import compile_kernels, simulate
     from slumplab.model.solver import kernel_flags, variant_name
 
     threads = args.threads
-    cases = bench_cases()
+    cases = cases_at(getattr(args, "orders", None) or [1])
+    load_before = load_average()
     wet = wet_scene()
     compile_s = {name: compile_kernels(sc) for name, sc in cases.items()}
     compile_s["wet"] = compile_kernels(wet)
@@ -85,6 +121,9 @@ def run(args) -> int:
         "cpus": __import__("os").cpu_count(),
         "numba": numba.__version__,
         "compile_s": per_variant,
+        "repeat": max(args.repeat, 1),
+        "threading_layer": _threading_layer(),
+        "load_average_before": load_before,
         "threads": {},
     }
     for n in threads:
@@ -100,9 +139,12 @@ def run(args) -> int:
             row["cases"][name] = {
                 "compile_s": compile_s[name],
                 "time_to_arrest_s": statistics.median(times),
+                "time_to_arrest_min_s": min(times),
+                "time_to_arrest_all_s": times,
                 # the run loop alone, and the rest of simulate (initial state, buffers,
                 # result), each the median over the repetitions
                 "solver_loop_s": statistics.median(loops),
+                "solver_loop_min_s": min(loops),
                 "outside_loop_s": statistics.median(t - w for t, w in zip(times, loops)),
                 "steps": res.steps,
                 "status": res.status,
@@ -115,20 +157,29 @@ def run(args) -> int:
             res = simulate(wet)
             rates.append(res.cell_updates / res.wall_time / 1e6)
         row["wet_kernel_mcups"] = statistics.median(rates)
+        row["wet_kernel_mcups_max"] = max(rates)  # the fastest repetition
+        row["wet_kernel_mcups_all"] = rates
         row["wet_steps"] = res.steps
         out["threads"][str(n)] = row
+    out["load_average_after"] = load_average()
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"slumplab bench on {out['machine']} ({out['cpus']} CPUs), numba {out['numba']}")
+    print(f"slumplab bench on {out['machine']} ({out['cpus']} CPUs), numba {out['numba']} "
+          f"({out['threading_layer']} threads)")
+    print(f"load average (1, 5, 15 min) before {_fmt_load(out['load_average_before'])}, "
+          f"after {_fmt_load(out['load_average_after'])}; each figure: median and minimum "
+          f"(for rates the maximum) of {out['repeat']} repetition(s)")
     print("compile or load per kernel variant: " + ", ".join(
         f"{v} {s:.2f} s" for v, s in out["compile_s"].items()))
     for n, row in out["threads"].items():
         print(f"\n{n} thread(s): fully wet kernel {row['wet_kernel_mcups']:.1f} M cell updates/s "
-              f"({row['wet_steps']} steps, 800 x 480 cells)")
+              f"(fastest {row['wet_kernel_mcups_max']:.1f}; {row['wet_steps']} steps, "
+              f"800 x 480 cells)")
         for name, c in row["cases"].items():
-            print(f"  {name:11s} {c['status']:9s} time to arrest {c['time_to_arrest_s'] * 1e3:7.1f} ms"
-                  f" ({c['outside_loop_s'] * 1e3:.1f} ms outside the solver loop)"
+            print(f"  {name:14s} {c['status']:9s} time to arrest {c['time_to_arrest_s'] * 1e3:7.1f} ms"
+                  f" (min {c['time_to_arrest_min_s'] * 1e3:.1f} ms;"
+                  f" {c['outside_loop_s'] * 1e3:.1f} ms outside the solver loop)"
                   f"  (compile/load {c['compile_s']:.2f} s, {c['steps']} steps, "
                   f"{c['cells_per_step']:.0f} cells/step, {c['mcups']:.1f} Mcups, "
                   f"t_arrest {c['arrest_time_s']:.3f} s)")
@@ -183,4 +234,119 @@ def run_peer(args) -> int:
           f"(whole-grid answer: {out['depth_l1_difference_full_grid_m']:.3e} m; against "
           f"PyClaw matched: mean {out['depth_l1_difference_m_matched']:.3e} m, "
           f"{out['depth_l1_relative_matched'] * 100:.2f} %)")
+    return 0
+
+
+def _threading_layer() -> str:
+    """numba's threading layer once a parallel kernel has run ("unknown" before)."""
+    import numba
+
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return "unknown"
+
+
+def _fmt_load(load) -> str:
+    return "n/a" if load is None else ", ".join(f"{x:.2f}" for x in load)
+
+
+def interpreter(path: str) -> str:
+    """The Python interpreter of another install: ``path`` itself, or a virtual
+    environment's (``bin/python``, ``Scripts/python.exe``)."""
+    p = Path(path)
+    if p.is_dir():
+        for cand in (p / "bin" / "python", p / "Scripts" / "python.exe"):
+            if cand.exists():
+                return str(cand)
+        raise FileNotFoundError(f"no Python interpreter in {path!r} (bin/python)")
+    if not p.exists():
+        raise FileNotFoundError(f"no such interpreter: {path!r}")
+    return str(p)
+
+
+#: Run one install's ``slumplab bench`` in a process of its own.
+_BENCH_CALL = "import sys; from slumplab.reports.cli import main; sys.exit(main(sys.argv[1:]))"
+
+
+def bench_samples(out: dict) -> dict:
+    """The timings of one ``bench --json`` output by name: seconds to arrest per case and
+    thread count (``T threads, CASE``) and the wet kernel's M cell updates per second
+    (``T threads, wet Mcups``), each the list of its repetitions (an output without them
+    gives its median)."""
+    got = {}
+    for n, row in out["threads"].items():
+        got[f"{n} threads, wet Mcups"] = row.get("wet_kernel_mcups_all",
+                                                 [row["wet_kernel_mcups"]])
+        for name, c in row["cases"].items():
+            got[f"{n} threads, {name} s"] = c.get("time_to_arrest_all_s", [c["time_to_arrest_s"]])
+    return got
+
+
+def ratio_table(this: dict, other: dict) -> dict:
+    """Speed-ups of ``this`` install over ``other`` per timing name, from the minimum and
+    from the median of their samples (for a time: other / this; for a rate: this / other;
+    above 1 means this install is faster)."""
+    table = {}
+    for name in this:
+        if name not in other:
+            continue
+        a, b = this[name], other[name]
+        rate = name.endswith("Mcups")
+        best_a, best_b = (max(a), max(b)) if rate else (min(a), min(b))
+        med_a, med_b = statistics.median(a), statistics.median(b)
+        table[name] = {
+            "this_best": best_a, "this_median": med_a, "other_best": best_b,
+            "other_median": med_b, "samples": [len(a), len(b)],
+            "speedup_best": best_a / best_b if rate else best_b / best_a,
+            "speedup_median": med_a / med_b if rate else med_b / med_a,
+        }
+    return table
+
+
+def run_baseline(args) -> int:
+    """``slumplab bench --baseline PATH``: this install against another, alternated."""
+    from ..cli import UsageError
+
+    try:
+        other = interpreter(args.baseline)
+    except FileNotFoundError as exc:
+        raise UsageError(str(exc)) from None
+    threads = ",".join(str(n) for n in args.threads)
+    base_args = ["bench", "--json", "--threads", threads, "--repeat", str(max(args.repeat, 1))]
+    orders = getattr(args, "orders", None) or [1]
+    this_args = base_args + (["--orders", ",".join(map(str, orders))] if orders != [1] else [])
+    runs = {"this": [sys.executable, "-c", _BENCH_CALL, *this_args],
+            "other": [other, "-c", _BENCH_CALL, *base_args]}
+    samples: dict = {"this": {}, "other": {}}
+    loads = []
+    for rnd in range(max(args.rounds, 1)):
+        # alternate which goes first, so that a drift of the machine falls on both
+        for side in (("this", "other") if rnd % 2 == 0 else ("other", "this")):
+            proc = subprocess.run(runs[side], capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise UsageError(f"the {side} install's bench failed: "
+                                 f"{proc.stderr.strip()[-400:]}")
+            out = json.loads(proc.stdout.strip().splitlines()[-1])
+            loads.append((side, out.get("load_average_before"), out.get("load_average_after")))
+            for name, vals in bench_samples(out).items():
+                samples[side].setdefault(name, []).extend(vals)
+    table = ratio_table(samples["this"], samples["other"])
+    result = {"this": sys.executable, "other": other, "rounds": max(args.rounds, 1),
+              "repeat": max(args.repeat, 1), "loads": loads, "ratios": table}
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"slumplab bench, this install ({sys.executable}) against {other}: "
+          f"{result['rounds']} alternating rounds of {result['repeat']} repetition(s) each")
+    print("load average (1 min) before/after each bench: " + "; ".join(
+        f"{side} {_fmt_load(b[:1] if b else None)}/{_fmt_load(a[:1] if a else None)}"
+        for side, b, a in loads))
+    print(f"  {'timing':34s} {'this best':>10s} {'median':>10s} {'other best':>11s} "
+          f"{'median':>10s} {'speed-up best':>14s} {'median':>7s}")
+    for name, r in table.items():
+        print(f"  {name:34s} {r['this_best']:10.4g} {r['this_median']:10.4g} "
+              f"{r['other_best']:11.4g} {r['other_median']:10.4g} "
+              f"{r['speedup_best']:13.2f}x {r['speedup_median']:6.2f}x")
+    print("  (speed-up above 1: this install is faster; best: fastest time or highest rate)")
     return 0
