@@ -265,8 +265,14 @@ def interpreter(path: str) -> str:
     return str(p)
 
 
-#: Run one install's ``slumplab bench`` in a process of its own.
-_BENCH_CALL = "import sys; from slumplab.reports.cli import main; sys.exit(main(sys.argv[1:]))"
+#: Run one install's ``slumplab bench`` in a process of its own (an install older than the
+#: ``slumplab`` package name has its command line at ``reports.cli``).
+_BENCH_CALL = ("import sys\n"
+               "try:\n"
+               "    from slumplab.reports.cli import main\n"
+               "except ImportError:\n"
+               "    from reports.cli import main\n"
+               "sys.exit(main(sys.argv[1:]))\n")
 
 
 def bench_samples(out: dict) -> dict:
@@ -316,8 +322,10 @@ def run_baseline(args) -> int:
     base_args = ["bench", "--json", "--threads", threads, "--repeat", str(max(args.repeat, 1))]
     orders = getattr(args, "orders", None) or [1]
     this_args = base_args + (["--orders", ",".join(map(str, orders))] if orders != [1] else [])
-    runs = {"this": [sys.executable, "-c", _BENCH_CALL, *this_args],
-            "other": [other, "-c", _BENCH_CALL, *base_args]}
+    # -P: the current folder is not put on sys.path (a source tree there would shadow
+    # the install under test)
+    runs = {"this": [sys.executable, "-P", "-c", _BENCH_CALL, *this_args],
+            "other": [other, "-P", "-c", _BENCH_CALL, *base_args]}
     samples: dict = {"this": {}, "other": {}}
     loads = []
     for rnd in range(max(args.rounds, 1)):
