@@ -42,10 +42,13 @@ STATUSES = (ARRESTED, TIME_LIMIT, OUTFLOW, FAILED, MAX_STEPS, DOMAIN_LIMIT)
 #: the one an unbounded grid would give, cell for cell.
 GROW_MARGIN = 8
 
-#: Windows of fewer cells than this are stepped on one thread: a step of a few thousand
-#: cells takes tens of microseconds, about what handing half of it to a second (possibly
-#: busy) thread costs.  The window only grows, so a run switches at most once.
-SERIAL_CELLS = 6000
+#: Windows of fewer cells than this are stepped on one thread: handing half a step to a
+#: second thread costs a wake-up of that thread per step (it waits asleep, see
+#: OMP_WAIT_POLICY below), and more when another process holds its core; below this size
+#: that costs more than the second thread saves (the paper's grid at 2.5 mm stays below
+#: it, fine grids and wet planes go above).  The window only grows, so a run switches at
+#: most once.
+SERIAL_CELLS = 40000
 
 #: Shape factors apply where the layer is deeper than this fraction of the release height
 #: (plug flow, Gamma = 1, at the thin front; see model.kernels.stepper.face).
