@@ -19,6 +19,7 @@ from .arrest import no_arrest_reason
 from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
 from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene
+from .threads import current_threads, numba_threads, set_numba_threads
 
 # numba's OpenMP threads wait at the end of every parallel step.  GNU OpenMP spins there by
 # default, which on a machine whose cores other processes hold makes a threaded run
@@ -51,7 +52,7 @@ GROW_MARGIN = 8
 SERIAL_CELLS = 40000
 
 #: Shape factors apply where the layer is deeper than this fraction of the release height
-#: (plug flow, Gamma = 1, at the thin front; see model.kernels.stepper.face).
+#: (plug flow, Gamma = 1, at the thin front; see model.kernels.faces.face).
 THIN_FRACTION = 1e-2
 
 _DESCRIPTIONS = {
@@ -428,12 +429,10 @@ def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> Si
     arrest_time = None
     limit_reason = ""
     code = ks.RUN_GROW if open_plane else ks.RUN_T_END
-    threads = numba.get_num_threads()
+    threads = current_threads()
     serial_below = SERIAL_CELLS if threads > 1 else 0
     t_wall = time.perf_counter()
-    if serial_below:
-        numba.set_num_threads(1)
-    try:
+    with numba_threads(1 if serial_below else threads):
         while status is None:
             if code == ks.RUN_GROW:
                 sides = _grow_sides(h, win)
@@ -467,7 +466,7 @@ def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> Si
              dt_last, redone) = run(
                 h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps,
                 step_limit, p, scene.stop_on_arrest, scene.stop_on_outflow, front_j,
-                scene.front_threshold, front, nfront, numba.get_num_threads(), serial_below,
+                scene.front_threshold, front, nfront, current_threads(), serial_below,
                 margin,
             )
             cell_updates += cu
@@ -477,7 +476,7 @@ def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> Si
                 compile_time = time.perf_counter() - t_compile
                 break
             if code == ks.RUN_THREADS:
-                numba.set_num_threads(threads)
+                set_numba_threads(threads)
                 serial_below = 0
             elif code == ks.RUN_FRONT_FULL:
                 front = np.concatenate([front, np.empty_like(front)])
@@ -501,8 +500,6 @@ def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> Si
                 progress(t, scene.t_max, steps)
             elif code == ks.RUN_T_END and t >= scene.t_max:
                 status = TIME_LIMIT
-    finally:
-        numba.set_num_threads(threads)
     wall = time.perf_counter() - t_wall
     if status == FAILED:
         reason = (f"failed: non-finite or negative state at step {failure['step']}, cell "

@@ -21,6 +21,11 @@ def clamp_threads(n: int) -> int:
     return max(1, min(int(n), int(numba.config.NUMBA_NUM_THREADS)))
 
 
+def current_threads() -> int:
+    """The numba thread count in force for the calling thread [-]."""
+    return numba.get_num_threads()
+
+
 def set_numba_threads(n: int) -> int:
     """Set numba's thread count to :func:`clamp_threads` of ``n`` for good; returns it.
 
@@ -56,4 +61,4 @@ def numba_threads(n: int | None) -> Iterator[int]:
         numba.set_num_threads(previous)
 
 
-__all__ = ["clamp_threads", "set_numba_threads", "numba_threads"]
+__all__ = ["clamp_threads", "current_threads", "set_numba_threads", "numba_threads"]

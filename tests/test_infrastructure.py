@@ -8,9 +8,7 @@ calls of each low-level function outside the files allowed to make them:
   :mod:`slumplab.labdata.safeio`; the output folders' swaps (:mod:`slumplab.reports.outdir`)
   rename folders, and the run cache's key (:mod:`slumplab.validation.cache`) is created
   without ever replacing an existing key, which an atomic replace cannot promise;
-* ``set_num_threads``: :mod:`slumplab.model.threads`; the solver, the sweep engine and the
-  bench still set numba's threads themselves until their rewrite (listed in
-  :data:`THREADS_NOT_YET`);
+* ``set_num_threads``: :mod:`slumplab.model.threads` only;
 * ``parse_quantity``: labdata's own readers and the one wrapper of the other layers,
   :func:`slumplab.validation.units.parse_quantity_of`;
 * a ``fork`` or ``forkserver`` start method, named anywhere: never (child processes are
@@ -30,16 +28,12 @@ import pytest
 PACKAGES = ("slumplab", "slumplab.labdata", "slumplab.model", "slumplab.validation",
             "slumplab.reports")
 
-#: The solver, the engine and the bench set numba's threads themselves until their rewrite.
-THREADS_NOT_YET = {"slumplab.model.solver", "slumplab.validation.engine",
-                   "slumplab.reports.commands.bench"}
-
 #: function -> modules allowed to call it (a name ending in "." allows a whole package)
 ALLOWED = {
     "replace": {"slumplab.labdata.safeio", "slumplab.reports.outdir",
                 "slumplab.validation.cache"},
     "mkstemp": {"slumplab.labdata.safeio", "slumplab.validation.cache"},
-    "set_num_threads": {"slumplab.model.threads"} | THREADS_NOT_YET,
+    "set_num_threads": {"slumplab.model.threads"},
     "parse_quantity": {"slumplab.labdata.", "slumplab.validation.units"},
 }
 #: start methods no module may name

@@ -160,21 +160,15 @@ def threads_per_process(processes: int, cpus: int | None = None) -> int:
     :func:`usable_cpus`), so that processes x threads never exceeds the CPUs: at least 1,
     and never more than numba was started with."""
     cpus = usable_cpus() if cpus is None else max(1, int(cpus))
-    n = max(1, cpus // max(1, int(processes)))
-    try:
-        import numba
-        n = min(n, numba.config.NUMBA_NUM_THREADS)
-    except Exception:  # pragma: no cover - numba is a dependency
-        pass
-    return n
+    from slumplab.model.threads import clamp_threads
+
+    return clamp_threads(max(1, cpus // max(1, int(processes))))
 
 
 def _one_thread(threads: int = 1) -> None:
-    try:
-        import numba
-        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    except Exception:  # pragma: no cover - numba is a dependency
-        pass
+    from slumplab.model.threads import set_numba_threads
+
+    set_numba_threads(threads)
 
 
 def _exit_with_parent(parent) -> None:
@@ -501,17 +495,14 @@ def run_scenes(jobs: dict, cache: RunCache, *, n_jobs: int | None = None,
         compile_variants([scenes[k] for k in keys], processes=1)
         if timing is not None:
             timing["compile_s"] = time.monotonic() - t_compile
-        import numba
-        threads_before = numba.get_num_threads()
+        from slumplab.model.threads import current_threads, numba_threads
+
         # one process: numba on at most the CPUs this process may use
-        _one_thread(min(threads_before, threads_per_process(1)))
-        try:
+        with numba_threads(min(current_threads(), threads_per_process(1))):
             for k in keys:
                 if progress:
                     progress.update(running=1)
                 finish(k, simulate_scene(scenes[k]))
-        finally:
-            numba.set_num_threads(threads_before)
     else:
         _run_pool(keys, scenes, n_jobs, finish, progress, timing)
     for k in keys:   # never silently missing

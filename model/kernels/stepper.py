@@ -33,15 +33,14 @@ flux is computed once (plus one row per block).
 
 from __future__ import annotations
 
-import hashlib
 import math
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 from numba import prange
 
 from ..scene import CFL_LIMIT
+from ..sources import KERNELS_DIR, source_digest
 from .faces import FACES_TEMPLATES, face_of  # noqa: F401 - face_of: bound in every variant
 from .riemann import RIEMANN_TEMPLATES
 from .variants import specialise, template
@@ -199,20 +198,8 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_ma
     :func:`run` loop; :func:`step_rows` is inlined into it by numba, the face functions
     (compiled once each) by LLVM.  So numba's parallel passes, whose copy propagation grows
     with the number of blocks times the number of copies, see the step without the run
-    loop and without copies of the face solver.  Measured (not asserted) against the face
-    functions inlined by numba, on two cores: a variant's cold compile 19-30 s against
-    35-50 s, the kernel within 5 %.  Compiling ``step_rows`` on its own too cut the compile
-    to 15-21 s but made the kernel 15-30 % slower; having LLVM inline it, 17.5 s and
-    10-20 % slower.  Unsigned array indices (``np.uint64``, so that numba compiles no
-    wrap-around of negative indices) gave medians of 0.87-0.95 of the time, within the
-    noise of the machine measured, for 4 s more on a variant's cold compile (27-30 s against
-    32-33 s): not taken, as the cold start matters more.  Storing each updated cell's
-    primitives (u, v, c) for the next stage, instead of computing them per row into the
-    ring of four rows (one division and one square root less per cell, three more arrays
-    written and read), was no faster on the bench's three scenes, and likely slower: every
-    ratio above 1 in two runs, by medians 1.09-1.30 of the time and by fastest runs
-    1.10-1.16 in the second, where the old kernels timed twice gave 0.94-1.27 and 0.96-1.15
-    (one thread; revision fe70587): not taken.
+    loop and without copies of the face solver, which keeps a variant's cold compile short
+    (the choices and their measurements are in docs/performance.md, "Kernel compilation").
     """
     nrows = i1 - i0
     bsize = (nrows + nb_max - 1) // nb_max
@@ -356,12 +343,9 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
 
 
 def _source_key() -> str:
-    """SHA-256 of the kernel modules' source text."""
-    digest = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    for name in sorted(p.name for p in here.glob("*.py")):
-        digest.update((here / name).read_bytes())
-    return digest.hexdigest()[:16]
+    """The kernel modules' source digest (:func:`slumplab.model.sources.source_digest`),
+    cut to 16 hex digits for the variants' names."""
+    return source_digest(KERNELS_DIR)[:16]
 
 
 @template(STEPPER_TEMPLATES)
@@ -572,9 +556,9 @@ def _variant(friction: int, gamma: bool, hllc: bool, order: int):
     templates = {**RIEMANN_TEMPLATES, **FACES_TEMPLATES, **STEPPER_TEMPLATES}
     # The face functions are compiled once each and inlined by LLVM (forceinline): inlined
     # by numba, their IR was copied into both face loops of step_rows, and the parallel
-    # passes then worked on those copies.  That about halves a variant's cold compile for a
-    # kernel within 5 % of the speed (measured: see step).
-    # The stepper's own helpers stay inlined by numba: by LLVM they cost 10-15 %.
+    # passes then worked on those copies, which lengthens the cold compile.  The stepper's
+    # own helpers stay inlined by numba, where LLVM inlining made the kernel slower
+    # (docs/performance.md, "Kernel compilation").
     face_options = {name: {"forceinline": True} for name in (*RIEMANN_TEMPLATES, *FACES_TEMPLATES)}
     # the Riemann solver with shape factors, for the faces that have them (GAM)
     gam = specialise(RIEMANN_TEMPLATES, {"HLLC": bool(hllc), "PLUG": False}, tag + "_gam",

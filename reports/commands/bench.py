@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from slumplab.model import paper
+from slumplab.model.threads import set_numba_threads
 
 from .options import REAL, Number, NumberList
 
@@ -127,7 +128,7 @@ def run(args) -> int:
         "threads": {},
     }
     for n in threads:
-        numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+        set_numba_threads(n)
         row = {"cases": {}}
         for name, sc in cases.items():
             times, loops, res = [], [], None
