@@ -50,8 +50,9 @@ def register(subparsers) -> None:
                         "(default)")
     add_order_option(p, 2, "the calibration runs")
     p.add_argument("--resolution", metavar="R", default="standard",
-                   help=RESOLUTION_HELP + " (default standard); the fitted angles carry the "
-                        "grid's bias")
+                   help=RESOLUTION_HELP + " (default standard); the reported fit is the one "
+                        "at half this size (simulate's default paper grid for standard), "
+                        "with the shift between the two grids in its intervals")
     p.add_argument("--bounds", metavar="NAME=LO:HI", action="append", default=[],
                    help="narrow a parameter's range in degrees, e.g. delta=25:35 "
                         "(repeatable); must stay inside physics (above the slope + 0.5 deg, "

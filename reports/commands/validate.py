@@ -72,8 +72,9 @@ def register(subparsers) -> None:
                            "paper's order 1)")
     p.add_argument("--resolution", metavar="R", default="standard",
                    help=RESOLUTION_HELP + " (default standard); with --uncertainty numerical or full "
-                        "the verdicts judge the runs at half this size.  What each costs and "
-                        "buys: 'slumplab study cost'")
+                        "the verdicts judge the runs at half this size, simulate's default "
+                        "paper grid for standard.  What each costs and buys: 'slumplab "
+                        "study cost'")
     p.add_argument("--accuracy", metavar="F", type=REAL,
                    help="accuracy mode: halve each case's cell size (rerunning its grid "
                         "study) until the numerical band k u_num is at most F times the "
