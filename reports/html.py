@@ -8,8 +8,8 @@ the document reaches the page through :func:`esc` (:func:`html.escape` with quot
 place each (:func:`_block`).  Figures are embedded as ``data:image/png;base64`` (the model
 checked the text is base64); one of several panels side by side (wider than
 :data:`WIDE_ASPECT` times its height) spans the page.  The page opens with a table of
-contents; long lists sit in collapsed ``<details>``; table cells wrap, so a table fits a
-1000 px window.
+contents; long lists, and every table of more than :data:`FOLD_ROWS` rows, sit in
+collapsed ``<details>``; table cells wrap, so a table fits a 1000 px window.
 """
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ body{font-family:system-ui,sans-serif;margin:0 auto;padding:1em 1.5em;max-width:
 color:#222}
 table{border-collapse:collapse;margin:0.5em 0 1.5em 0;font-size:0.85em;max-width:100%}
 th,td{border:1px solid #ccc;padding:2px 5px;text-align:left;vertical-align:top;
-overflow-wrap:anywhere;min-width:4.5em}
+overflow-wrap:anywhere;min-width:2.5em}
 th{background:#f0f0f0;overflow-wrap:normal;hyphens:auto}
 td.pass{background:#e3f6e3}td.fail{background:#fbe0e0}td.inconclusive{background:#fff1d6}
 td.notmeasured,td.notyet{background:#f3f3f3;color:#666}
-td.long{min-width:12em}
+td.long{min-width:8em}
 figure{display:inline-block;margin:0.5em;vertical-align:top;max-width:48%}
 figure.wide{display:block;max-width:100%;margin:0.5em 0}
 figure.wide img{width:100%}
@@ -45,6 +45,9 @@ summary{cursor:pointer;font-weight:600}
 WIDE_ASPECT = 1.6
 #: A column with a cell longer than this many characters (a reason, a quote) is kept wide.
 LONG_CELL = 60
+#: A table of more rows than this is shown folded (a collapsed ``<details>`` saying how many
+#: rows it holds), so that one long list does not make the page unreadable.
+FOLD_ROWS = 25
 
 
 def esc(v) -> str:
@@ -79,6 +82,9 @@ def _table(t: Table) -> str:
             cells.append(f"<td{attr}>{esc(c)}</td>")
         out.append("<tr>" + "".join(cells) + "</tr>")
     out.append("</table>")
+    if len(rows) > FOLD_ROWS:
+        out = [f"<details><summary>a table of {len(rows)} rows (click to show)</summary>"] + \
+            out + ["</details>"]
     return "\n".join(out)
 
 
@@ -154,4 +160,5 @@ def study_tables_html(cost=None, stability=None) -> str:
     return "\n".join(_block(s, 2) for s in secs)
 
 
-__all__ = ["render_html", "esc", "png_size", "study_tables_html", "WIDE_ASPECT", "LONG_CELL"]
+__all__ = ["render_html", "esc", "png_size", "study_tables_html", "WIDE_ASPECT", "LONG_CELL",
+           "FOLD_ROWS"]

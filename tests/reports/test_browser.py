@@ -23,6 +23,10 @@ WIDTH_PX = 1000
 #: of a 1000 px window for its summary, tables, figures and counts, with the long lists
 #: (claims, comparisons without a measurement) folded.
 MAX_HEIGHT_PX = 6000
+#: The tallest page a twin validate's report may be (its experiment has measurements, so
+#: the page adds the validation and uncertainty figures and tables) [px]: ten screens, with
+#: every table of more than :data:`slumplab.reports.html.FOLD_ROWS` rows folded.
+TWIN_MAX_HEIGHT_PX = 10000
 
 CHECKS = """
 <script>
@@ -108,3 +112,41 @@ def test_the_report_of_a_small_validate_reads_at_1000_px(tmp_path):
     assert c["images"] >= 1 and c["broken"] == []
     assert c["links"] >= 5 and c["dangling"] == []       # the table of contents
     assert c["height"] < MAX_HEIGHT_PX, c["height"]
+
+
+@needs_chromium
+def test_a_twin_validate_reads_at_1000_px_and_its_outputs_agree(tmp_path, twin_store):
+    # the twin's page has tables of 14 columns and of more than 100 rows
+    """A store with one twin experiment (synthetic: the solver's own deposit at 5 mm with
+    known noise), validated at ``quick``: the page passes the checks, and the exit code,
+    junit.xml and results.json tell the same verdict."""
+    import json
+    import xml.etree.ElementTree as ET
+
+    from slumplab.reports.cli import main
+    from slumplab.twins import Twin
+
+    twin = Twin(exp_id="synthetic-twin-browser", friction="coulomb", delta=30.0, slope=10.0,
+                dx=5e-3, order=1, seed=3)
+    store = twin_store(twin)
+    out = tmp_path / "out"
+    rc = main(["validate", "--store", str(store), "--resolution", "quick", "--experiments",
+               twin.exp_id, "--tiers", "verification,validation", "--uncertainty", "none",
+               "--jobs", "1", "--quiet", "--out", str(out)])
+    assert rc in (0, 1)
+    results = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert results["exit_code"] == rc
+    measured = [r for r in results["rows"] if r.get("tier") == "validation"
+                and r.get("verdict") not in ("not measured", None)]
+    assert measured, "the twin's measurements reached no validation row"
+    suite = ET.parse(out / "junit.xml").getroot()
+    failures = sum(int(s.get("failures", 0)) for s in suite.iter("testsuite")) \
+        if suite.tag == "testsuites" else int(suite.get("failures", 0))
+    assert (failures > 0) == (rc == 1)
+    page = (out / "report.html").read_text(encoding="utf-8")
+    c = browser_checks(page, tmp_path, chromium())
+    assert c["n_overflow"] == 0, c["overflow"]
+    assert c["scroll_width"] <= WIDTH_PX
+    assert c["images"] >= 1 and c["broken"] == []
+    assert c["links"] >= 5 and c["dangling"] == []
+    assert c["height"] < TWIN_MAX_HEIGHT_PX, c["height"]
