@@ -41,7 +41,8 @@ from .shapes import NAN, as_pins, as_polygon, close_polygon
 __all__ = [
     "DepositMetrics", "field_metrics", "default_edge_threshold", "edge_sensitivity",
     "model_perimeter", "perimeter_metrics", "lab_metrics", "polygon_area",
-    "profile_rmse", "front_rmse", "DEFAULT_EDGE_DEPTH", "DEFAULT_EDGE_GRAINS",
+    "profile_rmse", "front_rmse", "model_depth_at", "pin_residuals",
+    "model_front_at", "front_residuals", "DEFAULT_EDGE_DEPTH", "DEFAULT_EDGE_GRAINS",
     "reconstructed_depth",
 ]
 
@@ -423,12 +424,82 @@ def lab_metrics(perimeter=None, pins=None) -> DepositMetrics:
     return m
 
 
+def model_depth_at(h, x, y, points) -> np.ndarray:
+    """Model depth at points of the plane, interpolated bilinearly between cell centres [m].
+
+    Points within half a cell outside the outermost centres take the value at the boundary
+    (the domain edge); points farther outside the model grid are an error.
+
+    Parameters
+    ----------
+    h : array_like
+        Model depth [m], shape ``(nx, ny)``.
+    x, y : array_like
+        Cell-centre coordinates relative to the release axis [m] (increasing).
+    points : array_like
+        (n, 2): x [m], y [m] of each point (finite).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The depth at each point [m].
+    """
+    from scipy.interpolate import RegularGridInterpolator
+
+    h = np.asarray(h, dtype=float)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if h.shape != (x.size, y.size):
+        raise ValueError(f"h must have shape {(x.size, y.size)}, got {h.shape}")
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    px, py = pts[:, 0].copy(), pts[:, 1].copy()
+    for c, arr in ((px, x), (py, y)):
+        half = 0.5 * _spacing(arr, y if arr is x else x)
+        if np.any(c < arr[0] - half) or np.any(c > arr[-1] + half):
+            raise ValueError("a pin lies outside the model domain")
+        np.clip(c, arr[0], arr[-1], out=c)
+    if x.size == 1 or y.size == 1:  # degenerate axis: interpolate along the other only
+        if x.size == 1 and y.size == 1:
+            return np.full(px.shape, h[0, 0])
+        if x.size == 1:
+            return np.interp(py, y, h[0])
+        return np.interp(px, x, h[:, 0])
+    interp = RegularGridInterpolator((x, y), h, method="linear")
+    return interp(np.column_stack([px, py]))
+
+
+def pin_residuals(h, x, y, pins) -> np.ndarray:
+    """``|h_model - depth|`` at each pin, row by row [m]; NaN where the depth is not read.
+
+    The per-pin terms of :func:`profile_rmse` (which is their root mean square), in one
+    interpolation for all pins, so that a calibration's objective costs one pass over the
+    pins however many there are.
+
+    Parameters
+    ----------
+    h, x, y : array_like
+        As :func:`model_depth_at`.
+    pins : array_like
+        (n, 3): pin x [m], y [m], measured depth [m] (NaN: not read).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    a = np.asarray(pins, dtype=float)
+    as_pins(a)                                       # shape and finite positions, or raise
+    out = np.full(a.shape[0], NAN)
+    ok = np.isfinite(a[:, 2])
+    if ok.any():
+        out[ok] = np.abs(model_depth_at(h, x, y, a[ok, :2]) - a[ok, 2])
+    return out
+
+
 def profile_rmse(h, x, y, pins) -> float:
     """RMSE of model depth at the pin positions [m].
 
-    The model field is interpolated bilinearly between cell centres at each pin.  Pins
-    within half a cell outside the outermost centres take the value at the boundary
-    (the domain edge); pins farther outside the model grid are an error.
+    The model field is interpolated bilinearly between cell centres at each pin
+    (:func:`model_depth_at`).
 
     Parameters
     ----------
@@ -444,33 +515,69 @@ def profile_rmse(h, x, y, pins) -> float:
     float
         ``sqrt(mean((h_model - depth)^2))`` [m]; NaN if there is no usable pin.
     """
-    from scipy.interpolate import RegularGridInterpolator
-
-    h = np.asarray(h, dtype=float)
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if h.shape != (x.size, y.size):
-        raise ValueError(f"h must have shape {(x.size, y.size)}, got {h.shape}")
     p = as_pins(pins)
     if p.shape[0] == 0:
         return NAN
-    px, py = p[:, 0].copy(), p[:, 1].copy()
-    for c, arr in ((px, x), (py, y)):
-        half = 0.5 * _spacing(arr, y if arr is x else x)
-        if np.any(c < arr[0] - half) or np.any(c > arr[-1] + half):
-            raise ValueError("a pin lies outside the model domain")
-        np.clip(c, arr[0], arr[-1], out=c)
-    if x.size == 1 or y.size == 1:  # degenerate axis: interpolate along the other only
-        if x.size == 1 and y.size == 1:
-            hm = np.full(px.shape, h[0, 0])
-        elif x.size == 1:
-            hm = np.interp(py, y, h[0])
-        else:
-            hm = np.interp(px, x, h[:, 0])
-    else:
-        interp = RegularGridInterpolator((x, y), h, method="linear")
-        hm = interp(np.column_stack([px, py]))
+    hm = model_depth_at(h, x, y, p[:, :2])
     return float(np.sqrt(np.mean((hm - p[:, 2]) ** 2)))
+
+
+def model_front_at(model_front, times) -> np.ndarray:
+    """The model's front position at given times, interpolated linearly [m].
+
+    After the model's last time its front is held at its last position (the deposit is at
+    rest); times before its first record take the first recorded position.
+
+    Parameters
+    ----------
+    model_front : array_like
+        (n, 2): time [s], front position from the release axis [m]
+        (``SimulationResult.front``); NaN rows (no front found) are dropped.
+    times : array_like
+        (m,) times [s].
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        NaN everywhere if the model has no front record.
+    """
+    mf = np.asarray(model_front, dtype=float)
+    if mf.ndim != 2 or mf.shape[1] != 2:
+        raise ValueError("front series are (n, 2) arrays of time [s], position [m]")
+    mf = mf[np.all(np.isfinite(mf), axis=1)]
+    t = np.asarray(times, dtype=float).reshape(-1)
+    if mf.shape[0] == 0:
+        return np.full(t.shape, NAN)
+    mf = mf[np.argsort(mf[:, 0], kind="stable")]
+    return np.interp(t, mf[:, 0], mf[:, 1])
+
+
+def front_residuals(model_front, lab_front) -> np.ndarray:
+    """``|x_model(t_k) - x_lab(t_k)|`` for each lab row [m]; NaN for a row that is not
+    finite or when the model has no front.
+
+    The per-row terms of :func:`front_rmse` (which is their root mean square), in one
+    interpolation for all rows.
+
+    Parameters
+    ----------
+    model_front : array_like
+        As :func:`model_front_at`.
+    lab_front : array_like
+        (m, 2): time [s], measured front position from the release axis [m].
+
+    Returns
+    -------
+    ndarray, shape (m,)
+    """
+    lf = np.asarray(lab_front, dtype=float)
+    if lf.ndim != 2 or lf.shape[1] != 2:
+        raise ValueError("front series are (n, 2) arrays of time [s], position [m]")
+    out = np.full(lf.shape[0], NAN)
+    ok = np.all(np.isfinite(lf), axis=1)
+    if ok.any():
+        out[ok] = np.abs(model_front_at(model_front, lf[ok, 0]) - lf[ok, 1])
+    return out
 
 
 def front_rmse(model_front, lab_front) -> float:
@@ -488,21 +595,16 @@ def front_rmse(model_front, lab_front) -> float:
     -------
     float
         ``sqrt(mean((x_model(t_k) - x_lab(t_k))^2))`` [m], the model interpolated linearly at
-        the lab times.  After the model's last time its front is held at its last
-        position (the deposit is at rest); lab times before the model's first record take
-        the first recorded position.  NaN if either series is empty.
+        the lab times (:func:`model_front_at`).  NaN if either series is empty.
     """
     mf = np.asarray(model_front, dtype=float)
     lf = np.asarray(lab_front, dtype=float)
     if mf.ndim != 2 or mf.shape[1] != 2 or lf.ndim != 2 or lf.shape[1] != 2:
         raise ValueError("front series are (n, 2) arrays of time [s], position [m]")
-    mf = mf[np.all(np.isfinite(mf), axis=1)]
     lf = lf[np.all(np.isfinite(lf), axis=1)]
-    if mf.shape[0] == 0 or lf.shape[0] == 0:
+    if lf.shape[0] == 0 or not np.all(np.isfinite(mf), axis=1).any():
         return NAN
-    order = np.argsort(mf[:, 0], kind="stable")
-    mf = mf[order]
-    xm = np.interp(lf[:, 0], mf[:, 0], mf[:, 1])
+    xm = model_front_at(mf, lf[:, 0])
     return float(np.sqrt(np.mean((xm - lf[:, 1]) ** 2)))
 
 

@@ -399,3 +399,41 @@ def test_edge_inside_a_linear_ramp_is_exact():
     thr = 0.0073
     m = field_metrics(h, x, y, thr)
     assert m.x_d == pytest.approx(0.005 + (0.02 - thr), abs=1e-9)
+
+
+def test_pin_residuals_are_exact_on_a_plane_field_row_by_row():
+    """On a depth field linear in x and y, bilinear interpolation is exact: each pin's
+    residual is |a + b x + c y - depth|, NaN where the depth was not read."""
+    from slumplab.validation.metrics import pin_residuals
+
+    x = np.linspace(-0.1, 0.3, 41)
+    y = np.linspace(-0.2, 0.2, 33)
+    h = 0.02 + 0.05 * x[:, None] - 0.01 * y[None, :]
+    pins = np.array([[0.0, 0.0, 0.015], [0.123, -0.071, 0.03], [0.25, 0.1, np.nan],
+                     [-0.05, 0.19, 0.0]])
+    want = np.abs(0.02 + 0.05 * pins[:, 0] - 0.01 * pins[:, 1] - pins[:, 2])
+    got = pin_residuals(h, x, y, pins)
+    assert np.isnan(got[2]) and np.isnan(want[2])
+    np.testing.assert_allclose(got[[0, 1, 3]], want[[0, 1, 3]], rtol=0, atol=1e-15)
+    # the root mean square of the finite residuals is the profile RMSE
+    assert profile_rmse(h, x, y, pins) == pytest.approx(
+        math.sqrt(np.mean(want[[0, 1, 3]] ** 2)), abs=1e-15)
+    with pytest.raises(ValueError, match="outside the model domain"):
+        pin_residuals(h, x, y, [[1.0, 0.0, 0.01]])
+
+
+def test_front_residuals_follow_the_model_front_row_by_row():
+    """A model front 0.1 m + 0.2 m/s t up to 1 s, then at rest: residuals by hand, NaN for
+    rows that are not finite and for a model without a front."""
+    from slumplab.validation.metrics import front_residuals
+
+    model = np.array([[0.0, 0.1], [0.5, 0.2], [1.0, 0.3], [2.0, 0.3], [0.75, np.nan]])
+    lab = np.array([[0.25, 0.16], [0.8, 0.25], [3.0, 0.28], [np.nan, 0.2], [-1.0, 0.1]])
+    want = np.array([abs(0.15 - 0.16), abs(0.26 - 0.25), abs(0.3 - 0.28), np.nan,
+                     abs(0.1 - 0.1)])
+    got = front_residuals(model, lab)
+    assert np.isnan(got[3])
+    np.testing.assert_allclose(got[[0, 1, 2, 4]], want[[0, 1, 2, 4]], rtol=0, atol=1e-15)
+    assert front_rmse(model, lab) == pytest.approx(
+        math.sqrt(np.mean(want[[0, 1, 2, 4]] ** 2)), abs=1e-15)
+    assert np.all(np.isnan(front_residuals(np.full((2, 2), np.nan), lab)))

@@ -42,8 +42,9 @@ from slumplab.validation.cache import RunCache
 from slumplab.validation.cases import Case, ParamSet, Resolution
 from slumplab.validation.harness import run_scenes
 from slumplab.validation.agreement import distance_to_outline
-from slumplab.validation.metrics import (default_edge_threshold, field_metrics, front_rmse,
-    lab_metrics, model_perimeter, profile_rmse)
+from slumplab.validation.metrics import (default_edge_threshold, field_metrics,
+                                         front_residuals, lab_metrics, model_perimeter,
+                                         pin_residuals)
 from slumplab.validation.calibration.data import (DEFAULT_SIGMA, CalibrationError, Target,
     group_ids, load_targets)
 
@@ -108,8 +109,8 @@ def residual_items(target: Target, rec) -> list[tuple[str, int, float, float, fl
 
     Fitted: each perimeter vertex (model = its distance to the model's one-grain outline
     [m], measured = 0), each pin (model = the absolute depth difference from
-    :func:`metrics.profile_rmse` of that pin alone, measured = 0) and each front point
-    (likewise from :func:`metrics.front_rmse`); the absolute value leaves the sum of
+    :func:`metrics.pin_residuals`, measured = 0) and each front point
+    (likewise from :func:`metrics.front_residuals`); the absolute value leaves the sum of
     squares and its Gauss-Newton steps unchanged.  Reported only (:data:`REPORTED_ONLY`):
     x_d, x_up (sigma of one vertex), y_inf (sqrt(2) of one vertex) and h_inf (sigma of the
     deepest pin).
@@ -134,14 +135,15 @@ def residual_items(target: Target, rec) -> list[tuple[str, int, float, float, fl
     if pins is not None:
         k_deep = int(np.nanargmax(pins[:, 2]))
         items.append(("h_inf", 0, mm.h_inf if ok else nan, lab.h_inf, float(sig["profile"][k_deep])))
-        for k in range(len(pins)):
-            v = profile_rmse(rec.h, rec.x, rec.y, pins[k:k + 1]) if not failed else nan
-            items.append(("pin", k, v, 0.0, float(sig["profile"][k])))
+        res = (pin_residuals(rec.h, rec.x, rec.y, pins) if not failed
+               else np.full(len(pins), nan))
+        items += [("pin", k, float(v), 0.0, float(s))
+                  for k, (v, s) in enumerate(zip(res, sig["profile"]))]
     if front is not None:
         have = not failed and rec.front is not None
-        for k in range(len(front)):
-            v = front_rmse(rec.front, front[k:k + 1]) if have else nan
-            items.append(("front", k, v, 0.0, float(sig["front"][k])))
+        res = front_residuals(rec.front, front) if have else np.full(len(front), nan)
+        items += [("front", k, float(v), 0.0, float(s))
+                  for k, (v, s) in enumerate(zip(res, sig["front"]))]
     return items
 
 

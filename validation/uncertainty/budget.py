@@ -36,7 +36,8 @@ from slumplab.validation.uncertainty import sensitivity as sens
 from slumplab.validation.cases import Resolution
 from slumplab.validation.agreement import hausdorff, polygon_iou
 from slumplab.validation.metrics import (default_edge_threshold, field_metrics, front_rmse,
-                                         model_perimeter, profile_rmse)
+                                         model_depth_at, model_front_at, model_perimeter,
+                                         profile_rmse)
 from slumplab.validation.verdicts import Budget, combine
 
 MODES = ("none", "numerical", "full")
@@ -352,12 +353,12 @@ def measurement_u(case, unc: dict, rec=None) -> dict:
     if pins is not None and "depth" in upins:
         ok = np.isfinite(pins[:, 2])
         p, ud = pins[ok], upins["depth"][ok]
-        hm = np.array([profile_rmse(rec.h, rec.x, rec.y, [[px, py, 0.0]]) for px, py in p[:, :2]])
+        hm = model_depth_at(rec.h, rec.x, rec.y, p[:, :2])
         out["pin_rmse"] = _rmse_u(hm - p[:, 2], ud)
     if front is not None and rec.front is not None and ("front_position" in ufront or
                                                         "t" in ufront):
         t, xl = front[:, 0], front[:, 1]
-        at = (lambda tt: np.array([front_rmse(rec.front, [[ti, 0.0]]) for ti in tt]))
+        at = (lambda tt: model_front_at(rec.front, tt))
         xm = at(t)
         u2 = np.zeros(len(t))
         if "front_position" in ufront:
