@@ -11,13 +11,13 @@ import os
 import time
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from slumplab._version import __version__
 from .arrest import no_arrest_reason
 from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
+from .kernels.records import Fields, FrontProbe, Limits, Params, Progress, RunOutcome
 from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene
 from .threads import current_threads, numba_threads, set_numba_threads
 
@@ -198,29 +198,23 @@ def variant_name(flags: tuple[int, bool, bool, int]) -> str:
     return f"{law}{'-gamma' if gamma else ''}-{'hllc' if hllc else 'hll'}-o{order}"
 
 
-def kernel_parameters(scene: Scene) -> np.ndarray:
-    """The float parameter vector the kernels read (SI units)."""
-    p = np.zeros(ks.N_PARAMS)
+def kernel_parameters(scene: Scene) -> Params:
+    """The floats the kernels read (:class:`model.kernels.records.Params`), SI units."""
     fr = scene.friction
-    p[ks.P_DX] = scene.dx
-    p[ks.P_GP] = scene.g * math.cos(scene.slope)
-    p[ks.P_GSIN] = scene.g * math.sin(scene.slope)
-    p[ks.P_TAN] = math.tan(scene.slope)
+    mu = mu2 = i0 = 0.0
     if isinstance(fr, Coulomb):
-        p[ks.P_MU] = fr.mu
-        p[ks.P_MU2] = fr.mu
+        mu = mu2 = fr.mu
     elif isinstance(fr, MuI):
-        p[ks.P_MU] = fr.mu_s
-        p[ks.P_MU2] = fr.mu_2
-        p[ks.P_I0] = fr.I0
-    p[ks.P_D] = scene.grain_diameter
-    p[ks.P_HDRY] = scene.h_dry
-    p[ks.P_G1], p[ks.P_G2], p[ks.P_G3] = scene.gamma
-    p[ks.P_CFL] = scene.cfl
-    p[ks.P_HTHIN] = THIN_FRACTION * scene.h_ref
-    # outflow that stops a run: more than round-off of the released volume
-    p[ks.P_OUT_TOL] = 1e-13 * scene.h_ref * scene.dx * scene.dx
-    return p
+        mu, mu2, i0 = fr.mu_s, fr.mu_2, fr.I0
+    g1, g2, g3 = scene.gamma
+    return Params(
+        dx=float(scene.dx), gp=scene.g * math.cos(scene.slope),
+        gsin=scene.g * math.sin(scene.slope), tan_slope=math.tan(scene.slope),
+        mu=float(mu), mu2=float(mu2), i0=float(i0), d=float(scene.grain_diameter),
+        h_dry=float(scene.h_dry), g1=float(g1), g2=float(g2), g3=float(g3),
+        cfl=float(scene.cfl), h_thin=THIN_FRACTION * scene.h_ref,
+        # outflow that stops a run: more than round-off of the released volume
+        out_tol=1e-13 * scene.h_ref * scene.dx * scene.dx)
 
 
 def compile_kernels(scene: Scene) -> float:
@@ -374,23 +368,57 @@ def simulate(scene: Scene, initial: tuple[np.ndarray, np.ndarray, np.ndarray] | 
     return _run(scene, initial, progress=progress)
 
 
-def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> SimulationResult:
-    t_compile = time.perf_counter()
-    run, max_speed = ks.get_kernels(*kernel_flags(scene))
-    p = kernel_parameters(scene)
-    open_plane = scene.plane == "open"
-    margin = GROW_MARGIN if open_plane else 0
+@dataclass
+class _Grid:
+    """The grid a run steps, as it grows: the state, the scratch state, the active window
+    (i0, i1, j0, j1), the cells the grid grew by on its low-x and low-y sides, and how many
+    times it grew."""
+
+    cur: Fields
+    spare: Fields
+    win: np.ndarray
+    off: list
+    growths: int = 0
+
+
+@dataclass
+class _End:
+    """How a run ended: its status and what goes with it (see :class:`SimulationResult`)."""
+
+    status: str
+    arrest_time: float | None = None
+    failure: dict | None = None
+    limit_reason: str = ""
+
+
+@dataclass
+class _Tally:
+    """Counts summed over the calls of the run loop."""
+
+    cell_updates: int = 0
+    outflow: float = 0.0
+    steps_redone: int = 0
+
+    def add(self, out: RunOutcome) -> None:
+        """Add one call's counts."""
+        self.cell_updates += out.cell_updates
+        self.outflow += out.outflow
+        self.steps_redone += out.redone
+
+
+def _initial_grid(scene: Scene, initial) -> _Grid:
+    """The grid a run starts on, from the scene's releases (padded on an open plane, see
+    :func:`_initial_pad`) or from a given state, with zero momentum wherever a cell is below
+    the dry threshold."""
     if initial is None:
-        pad = _initial_pad(scene) if open_plane else 0
+        pad = _initial_pad(scene) if scene.plane == "open" else 0
         h, hu, hv, within = initial_state_within(scene, pad)
     else:
         pad, within = 0, None
         h, hu, hv = (np.ascontiguousarray(a, dtype=np.float64).copy() for a in initial)
         if h.shape != (scene.nx, scene.ny) or hu.shape != h.shape or hv.shape != h.shape:
             raise ValueError(f"initial state must have shape {(scene.nx, scene.ny)}")
-    # an open plane grows up to max_cells, never below the grid the scene asked for
-    max_cells = max(scene.max_cells, scene.nx * scene.ny)
-    if h.size > max_cells:
+    if h.size > _max_cells(scene):
         raise ValueError(f"the releases need a grid of {h.shape[0]} x {h.shape[1]} cells, "
                          f"over max_cells = {scene.max_cells}")
     win = _window(h, scene, within)
@@ -403,75 +431,181 @@ def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> Si
     dry = h[block] < scene.h_dry
     hu[block][dry] = 0.0
     hv[block][dry] = 0.0
-    cell_area = scene.dx * scene.dx
-    volume_initial = float(h.sum()) * cell_area
-    off = [pad, pad]
     # the step writes every cell of the window and reads none outside it that is not 0:
-    # the second state starts as zeros
-    hn, hun, hvn = np.zeros(h.shape), np.zeros(h.shape), np.zeros(h.shape)
-    full_window = not scene.active_window
-    amax = max_speed(h, hu, hv, p, win)
+    # the scratch state starts as zeros
+    return _Grid(Fields(h, hu, hv), Fields.zeros(h.shape), win, [pad, pad])
+
+
+def _max_cells(scene: Scene) -> int:
+    """The most cells an open plane's grid may grow to: ``max_cells``, never below the grid
+    the scene asked for."""
+    return max(scene.max_cells, scene.nx * scene.ny)
+
+
+def _grow(grid: _Grid, scene: Scene, recorder: "_Recorder", nfront: int) -> _End | None:
+    """Grow an open plane's grid on the sides material has come near (:func:`_grow_sides`),
+    moving the state, the window and the recorded front with it; or the end of the run
+    ("domain_limit") if the grown grid would exceed ``max_cells``."""
+    h = grid.cur.h
+    sides = _grow_sides(h, grid.win)
+    shape = (h.shape[0] + sides[0] + sides[1], h.shape[1] + sides[2] + sides[3])
+    if shape[0] * shape[1] > _max_cells(scene):
+        return _End(DOMAIN_LIMIT, limit_reason=(
+            f"the open plane's grid would grow from {h.shape[0]} x {h.shape[1]} to "
+            f"{shape[0]} x {shape[1]} cells, over max_cells = {scene.max_cells} (raise "
+            f"Scene.max_cells; 48 bytes per cell at order 1, 72 at order 2)"))
+    if shape == h.shape:
+        return None
+    at = (sides[0], sides[2])
+    grid.cur = Fields(*(_embed(a, shape, at) for a in grid.cur))
+    grid.spare = Fields.zeros(shape)
+    grid.off = [grid.off[0] + at[0], grid.off[1] + at[1]]
+    grid.win += np.array([at[0], at[0], at[1], at[1]])
+    if not scene.active_window:
+        grid.win[:] = (0, shape[0], 0, shape[1])
+    recorder.shift_front(nfront, at[0])
+    grid.growths += 1
+    return None
+
+
+class _Recorder:
+    """A run's snapshots and front series, in grid cells while it runs (see
+    :meth:`snapshots_on` and :meth:`front_series` for the result's)."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.want_front = scene.outputs.front
+        self.front = np.empty((4096 if self.want_front else 0, 2))
+        self.times = sorted(t for t in scene.outputs.snapshot_times if 0 <= t <= scene.t_max)
+        self.snaps: list = []
+
+    def take_due(self, t: float, grid: _Grid) -> None:
+        """Record the depth for every snapshot time up to ``t`` [s]."""
+        while self.times and self.times[0] <= t:
+            self.snaps.append((t, grid.cur.h.copy(), tuple(grid.off)))
+            self.times.pop(0)
+
+    def t_end(self) -> float:
+        """Time the run loop must stop at next [s]: the next snapshot or the time limit."""
+        return self.times[0] if self.times else self.scene.t_max
+
+    def probe(self, grid: _Grid) -> FrontProbe:
+        """The front probe along the centre line of the current grid."""
+        sc = self.scene
+        j = min(int(sc.origin[1] / sc.dx) + grid.off[1], grid.cur.h.shape[1] - 1)
+        return FrontProbe(j, float(sc.front_threshold), self.front)
+
+    def extend_front(self) -> None:
+        """Double the rows the front series can hold."""
+        self.front = np.concatenate([self.front, np.empty_like(self.front)])
+
+    def shift_front(self, nfront: int, cells: int) -> None:
+        """Move the recorded front positions by ``cells`` (the grid grew on its low-x side)."""
+        valid = self.front[:nfront, 1] >= 0
+        self.front[:nfront, 1][valid] += cells
+
+    def front_series(self, nfront: int, off: list) -> np.ndarray | None:
+        """The front series (time [s], x [m] from the release axis; NaN where dry), or None
+        when the scene did not ask for one."""
+        if not self.want_front:
+            return None
+        sc = self.scene
+        out = self.front[:nfront].copy()
+        valid = out[:, 1] >= 0
+        out[valid, 1] = (out[valid, 1] - off[0] + 0.5) * sc.dx - sc.origin[0]
+        out[~valid, 1] = np.nan
+        return out
+
+    def snapshots_on(self, grid: _Grid) -> list:
+        """The snapshots, each embedded in the final grid."""
+        h = grid.cur.h
+        return [(ts, a if a.shape == h.shape else
+                 _embed(a, h.shape, (grid.off[0] - o[0], grid.off[1] - o[1])))
+                for ts, a, o in self.snaps]
+
+
+def _classify(out: RunOutcome, scene: Scene, grid: _Grid) -> _End | None:
+    """The end of the run a loop's return code means, or None if the run goes on (a
+    snapshot time reached, the grid to grow, a thread switch, the front series full, or the
+    progress callback due)."""
+    code = out.code
+    t = out.progress.t
+    if code == ks.RUN_ARRESTED:
+        # the last step changed nothing: rest was reached at its start
+        return _End(ARRESTED, arrest_time=t - out.dt_last)
+    if code == ks.RUN_OUTFLOW:
+        return _End(OUTFLOW)
+    if code == ks.RUN_FAILED:
+        i, j, off = out.bad_i, out.bad_j, grid.off
+        return _End(FAILED, failure={
+            "step": int(out.progress.steps), "i": int(i), "j": int(j),
+            "x_m": float((i - off[0] + 0.5) * scene.dx - scene.origin[0]),
+            "y_m": float((j - off[1] + 0.5) * scene.dx - scene.origin[1]),
+            "depth": float(grid.cur.h[i, j])})
+    if code == ks.RUN_MAX_STEPS and out.progress.steps >= scene.max_steps:
+        return _End(MAX_STEPS)
+    if code == ks.RUN_T_END and t >= scene.t_max:
+        return _End(TIME_LIMIT)
+    return None
+
+
+def _reason(end: _End | None, scene: Scene, t: float, outflow: float) -> str:
+    """The sentence that explains how a run ended (:attr:`SimulationResult.reason`)."""
+    if end is None:
+        return "compiled"
+    if end.status == FAILED:
+        f = end.failure
+        return (f"failed: non-finite or negative state at step {f['step']}, cell "
+                f"(i={f['i']}, j={f['j']}), x={f['x_m']:.4g} m, y={f['y_m']:.4g} m, "
+                f"depth={f['depth']!r}")
+    if end.status == DOMAIN_LIMIT:
+        return f"domain_limit: {end.limit_reason} at t = {t:.4g} s"
+    if end.status == TIME_LIMIT:
+        why = no_arrest_reason(scene.slope, scene.friction)
+        return (f"not arrested: material still moving at the scene's time limit t_max = "
+                f"{scene.t_max:.4g} s; "
+                + (why if why else "a longer t_max (simulate --t-max) lets it run on to rest"))
+    reason = _DESCRIPTIONS[end.status]
+    if end.status == OUTFLOW:
+        reason += f" ({outflow:.3e} m^3 by t = {t:.4g} s)"
+    return reason
+
+
+def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> SimulationResult:
+    """:func:`simulate`; with ``compile_only``, one call of the run loop (to compile it)."""
+    t_compile = time.perf_counter()
+    run, max_speed = ks.get_kernels(*kernel_flags(scene))
+    p = kernel_parameters(scene)
+    grid = _initial_grid(scene, initial)
+    cell_area = scene.dx * scene.dx
+    volume_initial = float(grid.cur.h.sum()) * cell_area
+    prog = Progress.start(max_speed(*grid.cur, p, grid.win))
     compile_time = time.perf_counter() - t_compile
 
-    want_front = scene.outputs.front
-    front = np.empty((4096 if want_front else 0, 2))
-    nfront = 0
-    snap_times = sorted(t for t in scene.outputs.snapshot_times if 0 <= t <= scene.t_max)
-    snapshots = []
-    t = 0.0
-    steps = 0
-    cell_updates = 0
-    steps_redone = 0
-    growths = 0
-    outflow = 0.0
-    status = None
-    failure = None
-    arrest_time = None
-    limit_reason = ""
+    recorder = _Recorder(scene)
+    tally = _Tally()
+    end = None
+    open_plane = scene.plane == "open"
     code = ks.RUN_GROW if open_plane else ks.RUN_T_END
     threads = current_threads()
     serial_below = SERIAL_CELLS if threads > 1 else 0
     t_wall = time.perf_counter()
     with numba_threads(1 if serial_below else threads):
-        while status is None:
+        while end is None:
             if code == ks.RUN_GROW:
-                sides = _grow_sides(h, win)
-                shape = (h.shape[0] + sides[0] + sides[1], h.shape[1] + sides[2] + sides[3])
-                if shape[0] * shape[1] > max_cells:
-                    status = DOMAIN_LIMIT
-                    limit_reason = (f"the open plane's grid would grow from {h.shape[0]} x "
-                                    f"{h.shape[1]} to {shape[0]} x {shape[1]} cells, over "
-                                    f"max_cells = {scene.max_cells} (raise Scene.max_cells; 48 "
-                                    f"bytes per cell at order 1, 72 at order 2)")
+                end = _grow(grid, scene, recorder, prog.nfront)
+                if end is not None:
                     break
-                if shape != h.shape:
-                    at = (sides[0], sides[2])
-                    h, hu, hv = (_embed(a, shape, at) for a in (h, hu, hv))
-                    off = [off[0] + at[0], off[1] + at[1]]
-                    win += np.array([at[0], at[0], at[1], at[1]])
-                    if full_window:
-                        win[:] = (0, shape[0], 0, shape[1])
-                    valid = front[:nfront, 1] >= 0
-                    front[:nfront, 1][valid] += at[0]
-                    growths += 1
-                    hn, hun, hvn = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-            while snap_times and snap_times[0] <= t:
-                snapshots.append((t, h.copy(), tuple(off)))
-                snap_times.pop(0)
-            t_end = snap_times[0] if snap_times else scene.t_max
-            front_j = min(int(scene.origin[1] / scene.dx) + off[1], h.shape[1] - 1)
+            recorder.take_due(prog.t, grid)
             step_limit = (scene.max_steps if progress is None
-                          else min(scene.max_steps, steps + PROGRESS_STEPS))
-            (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cu, out, nfront, bad_i, bad_j,
-             dt_last, redone) = run(
-                h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps,
-                step_limit, p, scene.stop_on_arrest, scene.stop_on_outflow, front_j,
-                scene.front_threshold, front, nfront, current_threads(), serial_below,
-                margin,
-            )
-            cell_updates += cu
-            outflow += out
-            steps_redone += redone
+                          else min(scene.max_steps, prog.steps + PROGRESS_STEPS))
+            limits = Limits.of(recorder.t_end(), step_limit, scene.stop_on_arrest,
+                                  scene.stop_on_outflow, not scene.active_window,
+                                  GROW_MARGIN if open_plane else 0, current_threads(),
+                                  serial_below)
+            out = run(grid.cur, grid.spare, grid.win, p, prog, limits, recorder.probe(grid))
+            grid.cur, grid.spare, prog, code = out.cur, out.spare, out.progress, out.code
+            tally.add(out)
             if compile_only:
                 compile_time = time.perf_counter() - t_compile
                 break
@@ -479,62 +613,22 @@ def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> Si
                 set_numba_threads(threads)
                 serial_below = 0
             elif code == ks.RUN_FRONT_FULL:
-                front = np.concatenate([front, np.empty_like(front)])
-            elif code == ks.RUN_ARRESTED:
-                status = ARRESTED
-                # the last step changed nothing: rest was reached at its start
-                arrest_time = t - dt_last
-            elif code == ks.RUN_OUTFLOW:
-                status = OUTFLOW
-            elif code == ks.RUN_FAILED:
-                status = FAILED
-                failure = {
-                    "step": int(steps), "i": int(bad_i), "j": int(bad_j),
-                    "x_m": float((bad_i - off[0] + 0.5) * scene.dx - scene.origin[0]),
-                    "y_m": float((bad_j - off[1] + 0.5) * scene.dx - scene.origin[1]),
-                    "depth": float(h[bad_i, bad_j]),
-                }
-            elif code == ks.RUN_MAX_STEPS and steps >= scene.max_steps:
-                status = MAX_STEPS
-            elif code == ks.RUN_MAX_STEPS:
-                progress(t, scene.t_max, steps)
-            elif code == ks.RUN_T_END and t >= scene.t_max:
-                status = TIME_LIMIT
+                recorder.extend_front()
+            else:
+                end = _classify(out, scene, grid)
+                if end is None and code == ks.RUN_MAX_STEPS:
+                    progress(prog.t, scene.t_max, prog.steps)
     wall = time.perf_counter() - t_wall
-    if status == FAILED:
-        reason = (f"failed: non-finite or negative state at step {failure['step']}, cell "
-                  f"(i={failure['i']}, j={failure['j']}), x={failure['x_m']:.4g} m, "
-                  f"y={failure['y_m']:.4g} m, depth={failure['depth']!r}")
-    elif status is None:
-        reason = "compiled"
-    elif status == DOMAIN_LIMIT:
-        reason = f"domain_limit: {limit_reason} at t = {t:.4g} s"
-    else:
-        reason = _DESCRIPTIONS[status]
-        if status == TIME_LIMIT:
-            why = no_arrest_reason(scene.slope, scene.friction)
-            reason = (f"not arrested: material still moving at the scene's time limit t_max = "
-                      f"{scene.t_max:.4g} s; "
-                      + (why if why else "a longer t_max (simulate --t-max) lets it run on "
-                         "to rest"))
-        if status == OUTFLOW:
-            reason += f" ({outflow:.3e} m^3 by t = {t:.4g} s)"
-    front_out = None
-    if want_front:
-        front_out = front[:nfront].copy()
-        valid = front_out[:, 1] >= 0
-        front_out[valid, 1] = (front_out[valid, 1] - off[0] + 0.5) * scene.dx - scene.origin[0]
-        front_out[~valid, 1] = np.nan
-    while snap_times and snap_times[0] <= t:
-        snapshots.append((t, h.copy(), tuple(off)))
-        snap_times.pop(0)
-    snapshots = [(ts, a if a.shape == h.shape else
-                  _embed(a, h.shape, (off[0] - o[0], off[1] - o[1]))) for ts, a, o in snapshots]
+    recorder.take_due(prog.t, grid)
+    h, hu, hv = grid.cur
     return SimulationResult(
-        scene=scene, h=h, hu=hu, hv=hv, status=status or "compiled", reason=reason, time=t,
-        arrest_time=arrest_time, steps=steps, volume_initial=volume_initial,
-        volume_final=float(h.sum()) * cell_area, volume_outflow=outflow, front=front_out,
-        snapshots=snapshots, wall_time=wall, compile_time=compile_time,
-        cell_updates=cell_updates, window=tuple(int(w) for w in win), failure=failure,
-        steps_redone=steps_redone, offset=tuple(off), grid_growths=growths,
+        scene=scene, h=h, hu=hu, hv=hv, status=end.status if end else "compiled",
+        reason=_reason(end, scene, prog.t, tally.outflow), time=prog.t,
+        arrest_time=end.arrest_time if end else None, steps=prog.steps,
+        volume_initial=volume_initial, volume_final=float(h.sum()) * cell_area,
+        volume_outflow=tally.outflow, front=recorder.front_series(prog.nfront, grid.off),
+        snapshots=recorder.snapshots_on(grid), wall_time=wall, compile_time=compile_time,
+        cell_updates=tally.cell_updates, window=tuple(int(w) for w in grid.win),
+        failure=end.failure if end else None, steps_redone=tally.steps_redone,
+        offset=tuple(grid.off), grid_growths=grid.growths,
     )

@@ -11,9 +11,10 @@ few per cent visible at all: the old kernels are also timed twice (``old`` and
 ``old-again``), and the spread between those two is the noise to read the ratios against.
 It also says, per scene, whether the two trees' final states (h, hu, hv) are the same bits.
 
-REV's kernels must take the run loop's arguments as this tree's solver passes them, and
-``max_speed`` its window (true of every revision whose initial state is built on the
-cells the releases can reach).  REV's variant of a scene is chosen by its rule of
+REV's run loop must take the arguments this tree's solver passes it (the named tuples of
+``model/kernels/records.py``) or, for a revision from before those, the 23 positional
+arguments of that time, which :func:`positional` adapts; ``max_speed`` must take the window
+(true of every revision whose initial state is built on the cells the releases can reach).  REV's variant of a scene is chosen by its rule of
 0.2.0: friction law (``FRICTIONLESS`` where REV has it), any shape factor other than 1,
 scheme and order.
 """
@@ -32,11 +33,12 @@ import time
 import types
 from pathlib import Path
 
-import numba
 import numpy as np
 
 import slumplab.model.scene as scene_mod
+import slumplab.model.sources as sources_mod
 from slumplab.model import simulate, solver
+from slumplab.model.kernels import records
 from slumplab.model.kernels import stepper as ks
 from slumplab.model.scene import Coulomb, Frictionless
 from slumplab.model.threads import set_numba_threads
@@ -60,10 +62,33 @@ def old_kernels(rev: str):
     pkg.__path__ = []
     sys.modules["kernel_ab_old"] = pkg
     sys.modules["kernel_ab_old.scene"] = scene_mod  # the stepper reads CFL_LIMIT from it
+    # the stepper names its variants after a digest of its own folder (here: REV's files)
+    src = types.ModuleType("kernel_ab_old.sources")
+    src.KERNELS_DIR = folder
+    src.source_digest = sources_mod.source_digest
+    sys.modules["kernel_ab_old.sources"] = src
     sub = types.ModuleType("kernel_ab_old.kernels")
     sub.__path__ = [str(folder)]
     sys.modules["kernel_ab_old.kernels"] = sub
     return importlib.import_module("kernel_ab_old.kernels.stepper")
+
+
+def positional(run):
+    """A run loop of REV that takes 23 positional arguments and returns a 17-tuple, called
+    the way this tree's solver calls its own (records in, a ``RunOutcome`` out)."""
+
+    def call(cur, spare, win, p, prog, limits, front):
+        """``p`` (Params) goes in as REV's parameter vector: the same floats, in order."""
+        (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cu, out, nfront, bad_i, bad_j, dt,
+         redone) = run(*cur, *spare, win, limits.full_window, prog.t, limits.t_end, prog.amax,
+                       prog.steps, limits.max_steps, np.array(p), limits.stop_on_arrest,
+                       limits.stop_on_outflow, front.j, front.threshold, front.rows,
+                       prog.nfront, limits.nthreads, limits.serial_below, limits.margin)
+        return records.RunOutcome(code, records.Fields(h, hu, hv), records.Fields(hn, hun, hvn),
+                             records.Progress(t, amax, steps, nfront), cu, out, bad_i, bad_j, dt,
+                             redone)
+
+    return call
 
 
 def cases() -> dict:
@@ -95,8 +120,11 @@ def main(argv=None) -> int:
             kind = old.FRICTIONLESS
         else:
             kind = old.COULOMB if isinstance(fr, (Coulomb, Frictionless)) else old.MU_I
-        return old.get_kernels(kind, any(g != 1.0 for g in sc.gamma), sc.scheme == "hllc",
-                               sc.order)
+        run, max_speed = old.get_kernels(kind, any(g != 1.0 for g in sc.gamma),
+                                         sc.scheme == "hllc", sc.order)
+        if hasattr(old, "RunOutcome"):
+            return run, max_speed
+        return positional(run), lambda h, hu, hv, p, win: max_speed(h, hu, hv, np.array(p), win)
 
     new_get = ks.get_kernels
     versions = {"old": old_get, "new": lambda sc: new_get(*solver.kernel_flags(sc)),

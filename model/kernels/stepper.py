@@ -42,6 +42,7 @@ from numba import prange
 from ..scene import CFL_LIMIT
 from ..sources import KERNELS_DIR, source_digest
 from .faces import FACES_TEMPLATES, face_of  # noqa: F401 - face_of: bound in every variant
+from .records import Fields, Progress, RunOutcome
 from .riemann import RIEMANN_TEMPLATES
 from .variants import specialise, template
 
@@ -62,11 +63,6 @@ RUN_THREADS = 7
 # Columns of the per-block reduction array.
 _IMIN, _IMAX, _JMIN, _JMAX, _AMAX, _MOVING, _CHANGED, _BAD_I, _BAD_J, _OUT, _SMAX = range(11)
 _NRED = 11
-
-#: Index of the parameter vector (floats passed to the kernels).
-(P_DX, P_GP, P_GSIN, P_TAN, P_MU, P_MU2, P_I0, P_D, P_HDRY, P_G1, P_G2, P_G3, P_CFL,
- P_HTHIN, P_OUT_TOL) = range(15)
-N_PARAMS = 15
 
 #: Templates of this module, by name.
 STEPPER_TEMPLATES: dict = {}
@@ -98,13 +94,13 @@ def cell_speed(h, mx, my, p):
     """Largest signal speed of one cell in x and in y [m/s] (0 if dry)."""
     if h <= 0.0:
         return 0.0
-    c2 = p[P_GP] * h
+    c2 = p.gp * h
     inv = 1.0 / h
-    if GAM and (p[P_G1] != 1.0 or p[P_G3] != 1.0):  # shape factors in play
+    if GAM and (p.g1 != 1.0 or p.g3 != 1.0):  # shape factors in play
         u = abs(mx) * inv
         v = abs(my) * inv
-        g1 = p[P_G1]
-        g3 = p[P_G3]
+        g1 = p.g1
+        g3 = p.g3
         ax = g1 * u + math.sqrt(g1 * (g1 - 1.0) * u * u + c2)
         ay = g3 * v + math.sqrt(g3 * (g3 - 1.0) * v * v + c2)
         return max(ax, ay)
@@ -119,19 +115,19 @@ def relax(hnew, mx, my, dt, p):
     (``g sin 0 = 0``), which costs one multiply-add and saves a compiled variant.  Coulomb
     friction with ``mu = 0`` (a frictionless scene) is the source alone.
     """
-    if hnew < p[P_HDRY]:
+    if hnew < p.h_dry:
         return 0.0, 0.0
-    mx = mx + dt * p[P_GSIN] * hnew
-    if FRIC == COULOMB and p[P_MU] == 0.0:
+    mx = mx + dt * p.gsin * hnew
+    if FRIC == COULOMB and p.mu == 0.0:
         return mx, my
     mnorm = math.sqrt(mx * mx + my * my)
     if FRIC == COULOMB:
-        mu = p[P_MU]
+        mu = p.mu
     else:
         speed = mnorm / hnew
-        inertial = 2.5 * speed * p[P_D] / (hnew * math.sqrt(p[P_GP] * hnew))
-        mu = p[P_MU] + (p[P_MU2] - p[P_MU]) * inertial / (p[P_I0] + inertial)
-    thr = dt * mu * p[P_GP] * hnew
+        inertial = 2.5 * speed * p.d / (hnew * math.sqrt(p.gp * hnew))
+        mu = p.mu + (p.mu2 - p.mu) * inertial / (p.i0 + inertial)
+    thr = dt * mu * p.gp * hnew
     if mnorm <= thr:
         return 0.0, 0.0
     f = 1.0 - thr / mnorm
@@ -220,8 +216,8 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
     reductions.
     """
     nx, ny = h.shape
-    r = dt / p[P_DX]
-    face_len_dt = dt * p[P_DX]
+    r = dt / p.dx
+    face_len_dt = dt * p.dx
     imin = nx
     imax = -1
     jmin = ny
@@ -234,15 +230,15 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
     out = 0.0
     smax = 0.0
     cur = 0
-    gp = p[P_GP]
-    inv_dx = 1.0 / p[P_DX]
-    drive = p[P_TAN]
-    mus = p[P_MU]
-    hdry = p[P_HDRY]
-    hthin = p[P_HTHIN]
-    g1 = p[P_G1]
-    g2 = p[P_G2]
-    g3 = p[P_G3]
+    gp = p.gp
+    inv_dx = 1.0 / p.dx
+    drive = p.tan_slope
+    mus = p.mu
+    hdry = p.h_dry
+    hthin = p.h_thin
+    g1 = p.g1
+    g2 = p.g2
+    g3 = p.g3
     jlo = max(j0 - ORDER, 0)
     jhi = min(j1 + ORDER, ny)
     # primitives (u, v, c) of the rows below the block that the first face reads
@@ -362,30 +358,46 @@ def max_speed(h, hu, hv, p, win):
 
 
 @template(STEPPER_TEMPLATES)
-def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_steps, p,
-        stop_on_arrest, stop_on_outflow, front_j, front_thr, front, nfront, nthreads,
-        serial_below, margin):
+def run(cur, spare, win, p, progress, limits, front):
     """Repeat :func:`step` until arrest, t_end, outflow, failure, max_steps or growth.
 
-    ``win`` (int64[4]: i0, i1, j0, j1) is updated in place; the window only grows.
-    ``front`` (float64[n, 2]) receives (t, x-index position) rows from ``nfront`` on.
-    ``nthreads`` is numba's thread count (4 row blocks per thread); ``serial_below`` > 0
-    (a run on one thread that may use more) ends the loop with :data:`RUN_THREADS`
-    before a step whose window has that many cells or more.  ``margin`` > 0
-    (an open plane) ends the loop with :data:`RUN_GROW` after any step that leaves
-    material within ``margin`` cells of an edge, before it can reach one; 0 (a bounded
-    plane) never does.
+    Parameters
+    ----------
+    cur, spare : Fields
+        The state to start from, and a scratch state of the same shape the first step
+        writes into (both zero outside the window).
+    win : numpy.ndarray
+        int64[4], the active window (i0, i1, j0, j1), updated in place; it only grows.
+    p : Params
+        The scene's floats, SI units.
+    progress : Progress
+        Time, speed estimate, steps and front rows so far.
+    limits : Limits
+        When to return: :data:`RUN_THREADS` before a step whose window reaches
+        ``serial_below`` cells, :data:`RUN_GROW` after a step that leaves material within
+        ``margin`` cells of an edge, and the other ``RUN_*`` codes.
+    front : FrontProbe
+        Receives (t, x-index position) rows from ``progress.nfront`` on.
 
     Returns
     -------
-    tuple
-        (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow_volume,
-        nfront, bad_i, bad_j, dt_last, steps_redone) with (h, hu, hv) the current
-        state.  The next step's speed estimate is the larger of the new state's cell
-        speeds and the last step's face speeds.
+    RunOutcome
+        The code, the current and scratch states, the progress and this call's counts.  The
+        next step's speed estimate is the larger of the new state's cell speeds and the
+        last step's face speeds.
     """
+    h, hu, hv = cur
+    hn, hun, hvn = spare
+    t, amax, steps, nfront = progress
+    t_end = limits.t_end
+    max_steps = limits.max_steps
+    full_window = limits.full_window
+    margin = limits.margin
+    front_j = front.j
+    front_thr = front.threshold
+    rows = front.rows
     nx, ny = h.shape
-    nb_max = 4 * nthreads
+    nb_max = 4 * limits.nthreads
     bufs = np.empty((nb_max, 2, 4, ny))
     prim = np.empty((nb_max, 4, 3, ny))
     # stage state of Heun's method (order 2); zero outside the window, like the others
@@ -401,7 +413,7 @@ def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_st
     code = RUN_T_END
     dt = 0.0
     redone = 0
-    courant_max = min(CFL_LIMIT, 1.1 * p[P_CFL])
+    courant_max = min(CFL_LIMIT, 1.1 * p.cfl)
     bad_i = -1
     bad_j = -1
     while True:
@@ -411,20 +423,20 @@ def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_st
         if t >= t_end:
             code = RUN_T_END
             break
-        if front.shape[0] > 0 and nfront >= front.shape[0]:
+        if rows.shape[0] > 0 and nfront >= rows.shape[0]:
             code = RUN_FRONT_FULL
             break
         if amax <= 0.0:
             dt = t_end - t
         else:
-            dt = p[P_CFL] * p[P_DX] / amax
+            dt = p.cfl * p.dx / amax
         if t + dt > t_end:
             dt = t_end - t
         i0 = win[0]
         i1 = win[1]
         j0 = win[2]
         j1 = win[3]
-        if serial_below > 0 and (i1 - i0) * (j1 - j0) >= serial_below:
+        if limits.serial_below > 0 and (i1 - i0) * (j1 - j0) >= limits.serial_below:
             code = RUN_THREADS  # the window outgrew one thread
             break
         # The face signal speeds of this state are known only once its fluxes are: if
@@ -457,9 +469,9 @@ def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_st
             cell_updates += ORDER * (i1 - i0) * (j1 - j0)
             for b in range(nb):
                 smax = max(smax, red[b, _SMAX])
-            if attempt == 1 or not (dt * smax > courant_max * p[P_DX]):
+            if attempt == 1 or not (dt * smax > courant_max * p.dx):
                 break
-            dt = p[P_CFL] * p[P_DX] / smax
+            dt = p.cfl * p.dx / smax
             redone += 1
         imin = nx
         imax = -1
@@ -496,7 +508,7 @@ def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_st
             win[1] = max(win[1], min(imax + 1 + ORDER, nx))
             win[2] = min(win[2], max(jmin - ORDER, 0))
             win[3] = max(win[3], min(jmax + 1 + ORDER, ny))
-        if front.shape[0] > 0:
+        if rows.shape[0] > 0:
             pos = -1.0
             for i in range(win[1] - 1, win[0] - 1, -1):
                 if h[i, front_j] > front_thr:
@@ -506,21 +518,22 @@ def run(h, hu, hv, hn, hun, hvn, win, full_window, t, t_end, amax, steps, max_st
                         hnext = h[i + 1, front_j]
                         pos += (hi - front_thr) / (hi - hnext)
                     break
-            front[nfront, 0] = t
-            front[nfront, 1] = pos
+            rows[nfront, 0] = t
+            rows[nfront, 1] = pos
             nfront += 1
-        if stop_on_arrest and not moving and not changed:
+        if limits.stop_on_arrest and not moving and not changed:
             code = RUN_ARRESTED
             break
-        if stop_on_outflow and out > p[P_OUT_TOL]:
+        if limits.stop_on_outflow and out > p.out_tol:
             code = RUN_OUTFLOW
             break
         if margin > 0 and imax >= 0 and (imin < margin or imax >= nx - margin
                                          or jmin < margin or jmax >= ny - margin):
             code = RUN_GROW
             break
-    return (code, h, hu, hv, hn, hun, hvn, t, amax, steps, cell_updates, outflow,
-            nfront, bad_i, bad_j, dt, redone)
+    return RunOutcome(code, Fields(h, hu, hv), Fields(hn, hun, hvn),
+                      Progress(t, amax, steps, nfront), cell_updates, outflow, bad_i, bad_j,
+                      dt, redone)
 
 
 def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from slumplab.model.kernels import stepper as ks
+from slumplab.model.kernels.records import Params
 from slumplab.model.kernels.variants import specialise, template
 
 _T: dict = {}
@@ -55,19 +56,16 @@ def test_templates_that_bind_one_name_differently_are_refused():
 def test_the_friction_switch_selects_the_law():
     """The relax clones of the two laws differ as the laws do (same inputs); the Coulomb
     clone with mu = 0 (a frictionless scene) leaves the momentum as it is."""
-    p = np.zeros(ks.N_PARAMS)
-    p[ks.P_GP] = 9.81
-    p[ks.P_MU] = math.tan(math.radians(20.0))
-    p[ks.P_MU2] = math.tan(math.radians(35.0))
-    p[ks.P_I0] = 0.3
-    p[ks.P_D] = 5e-4
+    p = Params(dx=1e-3, gp=9.81, gsin=0.0, tan_slope=0.0, mu=math.tan(math.radians(20.0)),
+                  mu2=math.tan(math.radians(35.0)), i0=0.3, d=5e-4, h_dry=0.0, g1=1.0,
+                  g2=1.0, g3=1.0, cfl=0.45, h_thin=0.0, out_tol=0.0)
     h, mx, my, dt = 0.01, 0.02, 0.0, 1e-3
     got = {kind: ks.kernel_namespace(kind, False, True, 1).relax(h, mx, my, dt, p)[0]
            for kind in (ks.COULOMB, ks.MU_I)}
-    coulomb = mx * (1.0 - dt * p[ks.P_MU] * 9.81 * h / mx)
+    coulomb = mx * (1.0 - dt * p.mu * 9.81 * h / mx)
     assert got[ks.COULOMB] == pytest.approx(coulomb, rel=1e-15)
     assert got[ks.MU_I] < got[ks.COULOMB]  # mu(I) >= mu_s: more friction
-    p[ks.P_MU] = 0.0
+    p = p._replace(mu=0.0)
     assert ks.kernel_namespace(ks.COULOMB, False, True, 1).relax(h, mx, my, dt, p) == (mx, my)
 
 

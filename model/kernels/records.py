@@ -1,0 +1,212 @@
+"""The run loop's inputs and outputs as named tuples (pure Python; no numerics here).
+
+numba compiles a :class:`typing.NamedTuple` as a struct of its fields: a field is read at no
+cost, and a compiled function can build and return one.  The run loop
+(:func:`model.kernels.stepper.run`) takes the state, the parameters, its progress, its limits
+and the front probe as the tuples below and returns a :class:`RunOutcome`, instead of two dozen
+positional arguments and an anonymous tuple.
+
+Every field must keep one numba type across calls (float fields get Python floats, int
+fields Python ints, flags bools), or a call compiles a second specialisation of the loop:
+the constructors :meth:`Limits.of` and :meth:`Progress.start` convert their arguments, and
+:func:`model.solver.kernel_parameters` gives :class:`Params` floats.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Params(NamedTuple):
+    """The floats every kernel function reads, SI units (one per scene; see
+    :func:`model.solver.kernel_parameters`).
+
+    Attributes
+    ----------
+    dx : float
+        Cell size [m].
+    gp : float
+        Gravity normal to the plane, g cos(theta) [m s^-2].
+    gsin : float
+        Gravity along the slope, g sin(theta) [m s^-2] (0 on a flat plane).
+    tan_slope : float
+        tan(theta) [-], the gravity term of the held-face test.
+    mu, mu2 : float
+        Friction coefficients [-]: tan(delta) twice under Coulomb (0 without friction),
+        tan(delta_s) and tan(delta_2) under mu(I).
+    i0 : float
+        The mu(I) constant I0 [-] (0 under Coulomb).
+    d : float
+        Grain diameter [m].
+    h_dry : float
+        Dry threshold [m]: a cell below it carries no momentum.
+    g1, g2, g3 : float
+        Shape factors Gamma_1, Gamma_2, Gamma_3 [-].
+    cfl : float
+        Target Courant number [-].
+    h_thin : float
+        Depth below which a face takes plug flow, whatever the shape factors [m].
+    out_tol : float
+        Outflow volume that ends a run on a bounded plane [m^3].
+    """
+
+    dx: float
+    gp: float
+    gsin: float
+    tan_slope: float
+    mu: float
+    mu2: float
+    i0: float
+    d: float
+    h_dry: float
+    g1: float
+    g2: float
+    g3: float
+    cfl: float
+    h_thin: float
+    out_tol: float
+
+
+class Fields(NamedTuple):
+    """One state of the grid, each array of shape ``(nx, ny)``, y contiguous.
+
+    Attributes
+    ----------
+    h : numpy.ndarray
+        Depth [m].
+    hu, hv : numpy.ndarray
+        Momenta along x and y [m^2 s^-1].
+    """
+
+    h: np.ndarray
+    hu: np.ndarray
+    hv: np.ndarray
+
+    @classmethod
+    def zeros(cls, shape: tuple) -> "Fields":
+        """Three arrays of zeros of ``shape`` (the scratch state the step writes into)."""
+        return cls(np.zeros(shape), np.zeros(shape), np.zeros(shape))
+
+
+class Progress(NamedTuple):
+    """Where a run stands; the loop returns it updated and takes it back to continue.
+
+    Attributes
+    ----------
+    t : float
+        Simulated time [s].
+    amax : float
+        Largest signal speed the next time step must respect [m/s].
+    steps : int
+        Time steps taken.
+    nfront : int
+        Rows of the front series filled.
+    """
+
+    t: float
+    amax: float
+    steps: int
+    nfront: int
+
+    @classmethod
+    def start(cls, amax: float) -> "Progress":
+        """The progress of a run that has not stepped yet, with signal speed ``amax`` [m/s]."""
+        return cls(0.0, float(amax), 0, 0)
+
+
+class Limits(NamedTuple):
+    """When one call of the run loop returns.
+
+    Attributes
+    ----------
+    t_end : float
+        Time to stop at [s] (the next snapshot or the scene's time limit).
+    max_steps : int
+        Step count to stop at.
+    stop_on_arrest, stop_on_outflow : bool
+        Stop once everything is at rest / once mass leaves a bounded plane.
+    full_window : bool
+        Step the whole grid (no active window).
+    margin : int
+        On an open plane, return for growth once material is this close to an edge [cells];
+        0 on a bounded plane.
+    nthreads : int
+        numba's thread count (four row blocks per thread).
+    serial_below : int
+        On a run held to one thread that may use more: return before a step whose window
+        has this many cells or more; 0 never does.
+    """
+
+    t_end: float
+    max_steps: int
+    stop_on_arrest: bool
+    stop_on_outflow: bool
+    full_window: bool
+    margin: int
+    nthreads: int
+    serial_below: int
+
+    @classmethod
+    def of(cls, t_end, max_steps, stop_on_arrest, stop_on_outflow, full_window, margin,
+           nthreads, serial_below) -> "Limits":
+        """The limits with each field converted to its one type."""
+        return cls(float(t_end), int(max_steps), bool(stop_on_arrest), bool(stop_on_outflow),
+                   bool(full_window), int(margin), int(nthreads), int(serial_below))
+
+
+class FrontProbe(NamedTuple):
+    """Where the loop records the down-slope front after each step.
+
+    Attributes
+    ----------
+    j : int
+        Grid column of the centre line.
+    threshold : float
+        Depth that counts as the front [m].
+    rows : numpy.ndarray
+        Shape ``(n, 2)``: (time [s], x-index position) per step, filled from
+        ``Progress.nfront`` on; shape ``(0, 2)`` records nothing.
+    """
+
+    j: int
+    threshold: float
+    rows: np.ndarray
+
+
+class RunOutcome(NamedTuple):
+    """What one call of the run loop returns.
+
+    Attributes
+    ----------
+    code : int
+        Why it returned (``RUN_*`` in :mod:`model.kernels.stepper`).
+    cur : Fields
+        The current state.
+    spare : Fields
+        The scratch state, to pass back as ``spare``.
+    progress : Progress
+        Time, speed estimate, steps and front rows after the call.
+    cell_updates : int
+        Cells stepped in this call (summed over steps and stages).
+    outflow : float
+        Volume out through the grid's edges in this call [m^3].
+    bad_i, bad_j : int
+        First non-finite or negative cell (-1 if none).
+    dt_last : float
+        The last time step [s].
+    redone : int
+        Steps repeated with a smaller dt in this call.
+    """
+
+    code: int
+    cur: Fields
+    spare: Fields
+    progress: Progress
+    cell_updates: int
+    outflow: float
+    bad_i: int
+    bad_j: int
+    dt_last: float
+    redone: int
