@@ -16,7 +16,7 @@ from ._version import __version__
 #: public name -> module that defines it (imported on first attribute access)
 _EXPORTS: dict[str, str] = {
     name: "slumplab.notebook"
-    for name in ("scene", "coulomb", "mu_i", "frictionless", "simulate", "open_store",
+    for name in ("scene", "coulomb", "mu_i", "pouliquen_forterre", "frictionless", "simulate", "open_store",
                  "validate", "Run", "InputError", "PaperDefaultsWarning")
 }
 _EXPORTS["NoArrestWarning"] = "slumplab.model"

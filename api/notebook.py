@@ -13,7 +13,8 @@ import os
 import warnings
 from dataclasses import dataclass
 
-from slumplab.model import Coulomb, Frictionless, MuI, Scene, SimulationResult  # noqa: F401
+from slumplab.model import (Coulomb, Frictionless, MuI, PouliquenForterre, Scene,  # noqa: F401
+                            SimulationResult)
 from slumplab.validation import scenes as _scenes
 
 
@@ -48,6 +49,33 @@ def mu_i(delta_s, delta_2, i0: float | None = None) -> MuI:
     return _call(req.friction)
 
 
+def pouliquen_forterre(delta_1, delta_2, length_scale=None, *, beta: float | None = None,
+                       delta_3=None, grain=None, i0: float | None = None) -> PouliquenForterre:
+    """Pouliquen & Forterre's (2002) friction law with a length scale.
+
+    Parameters
+    ----------
+    delta_1, delta_2 : str or pint.Quantity
+        Friction angles of thick and of vanishing layers (``"24 deg"``), ``delta_1 <=
+        delta_2``.
+    length_scale : str or pint.Quantity, optional
+        The law's length L (``"0.65 mm"``); by default ``2.5 beta grain / i0``, which makes
+        the flowing branch the mu(I) law of :func:`mu_i` with the same angles.
+    beta : float, optional
+        The flow rule's constant [-] (default 0.136, Pouliquen 1999).
+    delta_3 : str or pint.Quantity, optional
+        Start angle of thick layers at rest (default ``delta_1``: no hysteresis).
+    grain : str or pint.Quantity, optional
+        Grain diameter for the default L (default the paper's 100 um).
+    i0 : float, optional
+        The mu(I) constant for the default L (default 0.3).
+    """
+    opts = {"friction": "pouliquen_forterre", "delta_1": delta_1, "delta_2": delta_2,
+            "length_scale": length_scale, "beta": beta, "delta_3": delta_3, "grain": grain,
+            "i0": i0}
+    return _call(_scenes.SceneRequest(opts, cli=False).friction)
+
+
 def frictionless() -> Frictionless:
     """No basal friction (for checks against exact solutions)."""
     return Frictionless()
@@ -66,9 +94,10 @@ def scene(*, mass=None, h0=None, slope=None, friction=None, r0=None, bulk_densit
         the column height (``"4.5 cm"``).
     slope : str or pint.Quantity, optional
         Inclination (``"10 deg"``).
-    friction : Coulomb, MuI, Frictionless or str, optional
-        :func:`coulomb`, :func:`mu_i`, :func:`frictionless`, or ``"coulomb"`` / ``"mu_i"``
-        (``"mui"`` is accepted too) / ``"none"`` with the paper's angles.
+    friction : Coulomb, MuI, PouliquenForterre, Frictionless or str, optional
+        :func:`coulomb`, :func:`mu_i`, :func:`pouliquen_forterre`, :func:`frictionless`, or
+        ``"coulomb"`` / ``"mu_i"`` (``"mui"`` is accepted too) / ``"pouliquen_forterre"``
+        / ``"none"`` with the paper's angles.
     r0, bulk_density, grain, release_x, t_max : str or pint.Quantity, optional
         Column radius, bulk density, grain diameter, distance of the column axis from the
         up-slope edge, time limit.
@@ -324,5 +353,6 @@ def rows_frame(rows):
     return frame
 
 
-__all__ = ["PaperDefaultsWarning", "InputError", "coulomb", "mu_i", "frictionless", "scene",
+__all__ = ["PaperDefaultsWarning", "InputError", "coulomb", "mu_i", "pouliquen_forterre",
+           "frictionless", "scene",
            "Run", "simulate", "open_store", "validate"]

@@ -14,6 +14,7 @@ from .scene import (  # noqa: E402
     Frictionless,
     MuI,
     Outputs,
+    PouliquenForterre,
     Scene,
     cylinder_height,
     paper_scene,
@@ -22,7 +23,7 @@ from .arrest import NoArrestWarning, no_arrest_reason, warn_if_no_arrest  # noqa
 from .solver import STATUSES, SimulationResult, compile_kernels, compile_variants, simulate  # noqa: E402
 
 __all__ = [
-    "CFL_LIMIT", "Box", "Cone", "Coulomb", "Cylinder", "Frictionless", "MuI", "Outputs",
+    "CFL_LIMIT", "Box", "Cone", "Coulomb", "Cylinder", "Frictionless", "MuI", "Outputs", "PouliquenForterre",
     "Scene", "cylinder_height", "paper_scene", "STATUSES", "SimulationResult",
     "compile_kernels", "compile_variants", "simulate", "NoArrestWarning", "no_arrest_reason",
     "warn_if_no_arrest",

@@ -6,7 +6,10 @@ whatever the flow, so a mass stops only on a slope below delta.  The mu(I) law (
 lies between tan(delta_s) and tan(delta_2) and approaches tan(delta_2) in fast flow, so on a
 slope at or above delta_2 no flow rate gives enough friction: the mass accelerates down the
 plane.  Either way the run ends at the scene's time limit (or off a bounded plane), never
-in a deposit.
+in a deposit.  The Pouliquen-Forterre law's friction grows as the layer thins, up to
+``tan delta_3 + tan delta_2 - tan delta_1`` for a vanishing layer at rest (``tan delta_2``
+without hysteresis): on a slope below that some material can stop (a layer thinner than
+``h_stop``), on one at or above it none can.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from __future__ import annotations
 import math
 import warnings
 
-from .scene import Coulomb, MuI
+from .scene import Coulomb, MuI, PouliquenForterre
 
 
 class NoArrestWarning(UserWarning):
@@ -28,7 +31,7 @@ def no_arrest_reason(slope: float, friction) -> str | None:
     ----------
     slope : float
         Plane inclination theta [rad].
-    friction : Coulomb, MuI or Frictionless
+    friction : Coulomb, MuI, PouliquenForterre or Frictionless
         The basal friction law; a frictionless scene (verification only) is not judged.
 
     Returns
@@ -48,6 +51,14 @@ def no_arrest_reason(slope: float, friction) -> str | None:
                 f"{deg(friction.delta_2):.4g} deg: mu(I) friction never exceeds tan delta_2, "
                 "so the mass will not stop; a deposit needs slope < delta_2, and the run ends "
                 "at its time limit (status time_limit)")
+    if isinstance(friction, PouliquenForterre):
+        top = friction.mu_3 + friction.mu_2 - friction.mu_1
+        if math.tan(slope) >= top:
+            return (f"slope {deg(slope):.4g} deg is at or above atan(tan delta_3 + tan delta_2 "
+                    f"- tan delta_1) = {deg(math.atan(top)):.4g} deg, the most friction the "
+                    "Pouliquen-Forterre law gives a layer of any depth, moving or at rest: "
+                    "the mass will not stop, and the run ends at its time limit (status "
+                    "time_limit)")
     return None
 
 

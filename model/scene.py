@@ -135,7 +135,164 @@ class MuI:
         return self.mu_s
 
 
-Friction = Union[Frictionless, Coulomb, MuI]
+#: Pouliquen & Forterre (2002), glass beads of diameter 0.5 mm on a rough bed of the same
+#: beads: delta_1 = 21 deg, delta_2 = 30.7 deg, delta_3 = 22.2 deg, beta = 0.136 and
+#: L = 0.65 mm (their fit of Pouliquen's 1999 h_stop and h_start curves), with the exponent
+#: gamma = 1e-3 of the law's intermediate branch.
+PF2002_GLASS_BEADS = {"delta_1": math.radians(21.0), "delta_2": math.radians(30.7),
+                      "delta_3": math.radians(22.2), "beta": 0.136, "L": 0.65e-3,
+                      "gamma": 1e-3}
+
+
+@dataclass(frozen=True)
+class PouliquenForterre:
+    """Pouliquen & Forterre's (2002) depth-averaged friction law, with a length scale.
+
+    The law of J. Fluid Mech. 453, 133 (2002), as a function of the depth ``h`` and the
+    Froude number ``Fr = |u| / sqrt(g cos(theta) h)``:
+
+    * flowing branch, ``Fr >= beta``:
+      ``mu = tan d1 + (tan d2 - tan d1) / (beta h / (L Fr) + 1)``;
+    * static branch, ``Fr = 0``: the friction can hold up to
+      ``mu_start(h) = tan d3 + (tan d2 - tan d1) / (1 + h / L)``;
+    * intermediate branch, ``0 < Fr < beta``: the authors' interpolation
+      ``mu = (Fr / beta)**gamma (mu_stop(h) - mu_start(h)) + mu_start(h)``, with
+      ``mu_stop(h) = tan d1 + (tan d2 - tan d1) / (1 + h / L)`` the flowing branch at
+      ``Fr = beta``.
+
+    ``mu_stop(h) = tan(theta)`` defines ``h_stop(theta)``, the depth a steady flow leaves
+    behind; ``mu_start(h) = tan(theta)`` defines ``h_start(theta) >= h_stop(theta)``, the
+    deepest layer that stays at rest (the law's hysteresis, ``delta_3 > delta_1``).  A
+    steady uniform flow of depth ``h >= h_stop(theta)`` has ``Fr = beta h / h_stop(theta)``.
+    With ``delta_3 = delta_1`` (the default) there is no hysteresis: the static branch is
+    ``mu_stop(h)``.  ``L -> 0`` leaves Coulomb friction ``tan d1`` in the static branch,
+    and with ``L = 2.5 beta d / I0`` (``d`` the grain diameter) the flowing branch is the
+    depth-averaged mu(I) law of :class:`MuI` with ``mu_s = tan d1``, ``mu_2 = tan d2``:
+    its inertial number ``I = 2.5 Fr d / h`` makes ``I0 / I = beta h / (L Fr)``.
+
+    Parameters
+    ----------
+    delta_1 : float
+        Friction angle of thick layers, ``mu_stop(h -> inf)`` [rad].
+    delta_2 : float
+        Friction angle of vanishing depth, ``mu_stop(h -> 0)`` [rad]; ``>= delta_1``.
+    L : float
+        Length scale of the depth dependence [m] (a few grain diameters: 0.65 mm for
+        0.5 mm glass beads in Pouliquen & Forterre 2002).
+    beta : float
+        Constant of the flow rule ``Fr = beta h / h_stop`` [-] (0.136, Pouliquen 1999).
+    delta_3 : float or None
+        Start angle of thick layers, ``mu_start(h -> inf)`` [rad]; ``>= delta_1``.  None:
+        ``delta_1`` (no hysteresis).
+    gamma : float
+        Exponent of the intermediate branch [-] (1e-3 in Pouliquen & Forterre 2002), in
+        ``(0, 1]``.
+    """
+
+    delta_1: float
+    delta_2: float
+    L: float
+    beta: float = PF2002_GLASS_BEADS["beta"]
+    delta_3: float | None = None
+    gamma: float = PF2002_GLASS_BEADS["gamma"]
+    kind = "pouliquen_forterre"
+
+    def __post_init__(self) -> None:
+        problems: list[str] = []
+        check_annotated(self, problems)
+        if not problems:
+            d1 = _check_angle("PouliquenForterre.delta_1", self.delta_1, problems)
+            d2 = _check_angle("PouliquenForterre.delta_2", self.delta_2, problems)
+            d3 = (d1 if self.delta_3 is None else
+                  _check_angle("PouliquenForterre.delta_3", self.delta_3, problems))
+            real("PouliquenForterre.L", self.L, problems, lo=0.0, lo_open=True,
+                 hi=MAX_DEPTH, what="the length scale L [m]")
+            real("PouliquenForterre.beta", self.beta, problems, lo=0.0, lo_open=True,
+                 hi=10.0, what="the constant beta [-]")
+            real("PouliquenForterre.gamma", self.gamma, problems, lo=0.0, lo_open=True,
+                 hi=1.0, what="the exponent gamma [-]")
+            if d1 is not None and d2 is not None and d1 > d2:
+                problems.append(f"PouliquenForterre.delta_1 must not exceed delta_2, got "
+                                f"delta_1 = {show(d1)} rad > delta_2 = {show(d2)} rad")
+            if d1 is not None and d3 is not None and d3 < d1:
+                problems.append(f"PouliquenForterre.delta_3 must not be below delta_1 (a "
+                                f"layer at rest holds at least what a flow needs), got "
+                                f"delta_3 = {show(d3)} rad < delta_1 = {show(d1)} rad")
+            if d2 is not None and d3 is not None and not problems and (
+                    math.tan(d3) + math.tan(d2) - math.tan(d1) >= 1e16):
+                problems.append("PouliquenForterre: tan delta_3 + tan delta_2 - tan delta_1 "
+                                "is not a finite friction coefficient")
+            if not problems and self.delta_3 is None:
+                object.__setattr__(self, "delta_3", float(d1))
+        raise_problems("Pouliquen-Forterre friction", problems)
+
+    @property
+    def mu_1(self) -> float:
+        """tan(delta_1) [-]."""
+        return math.tan(self.delta_1)
+
+    @property
+    def mu_2(self) -> float:
+        """tan(delta_2) [-]."""
+        return math.tan(self.delta_2)
+
+    @property
+    def mu_3(self) -> float:
+        """tan(delta_3) [-]."""
+        return math.tan(self.delta_3)
+
+    @property
+    def mu_static(self) -> float:
+        """The least friction coefficient a layer at rest holds, ``mu_start(h -> inf)`` =
+        tan(delta_3) [-]; thinner layers hold more (:meth:`mu_start`)."""
+        return self.mu_3
+
+    def mu_stop(self, h: float) -> float:
+        """The flowing branch at ``Fr = beta``, ``tan d1 + (tan d2 - tan d1) / (1 + h/L)``
+        [-], for a depth ``h`` [m]."""
+        return self.mu_1 + (self.mu_2 - self.mu_1) / (1.0 + h / self.L)
+
+    def mu_start(self, h: float) -> float:
+        """The static branch, ``tan d3 + (tan d2 - tan d1) / (1 + h/L)`` [-], the most
+        friction a layer of depth ``h`` [m] at rest can hold."""
+        return self.mu_3 + (self.mu_2 - self.mu_1) / (1.0 + h / self.L)
+
+    def mu(self, h: float, froude: float) -> float:
+        """The friction coefficient of a layer of depth ``h`` [m] moving at Froude number
+        ``froude`` [-] (> 0; at rest the layer holds up to :meth:`mu_start`)."""
+        if froude >= self.beta:
+            return self.mu_1 + (self.mu_2 - self.mu_1) / (self.beta * h / (self.L * froude)
+                                                            + 1.0)
+        lo, hi = self.mu_stop(h), self.mu_start(h)
+        return (froude / self.beta) ** self.gamma * (lo - hi) + hi
+
+    def h_stop(self, slope: float) -> float:
+        """Depth a steady flow leaves on ``slope`` [rad], ``mu_stop(h_stop) = tan(slope)``
+        [m]: ``L (tan d2 - tan t) / (tan t - tan d1)``; ``inf`` on a slope at or below
+        ``delta_1`` (every layer stops), 0 at or above ``delta_2`` (none does)."""
+        t = math.tan(slope)
+        if t <= self.mu_1:
+            return math.inf
+        if t >= self.mu_2:
+            return 0.0
+        return self.L * (self.mu_2 - t) / (t - self.mu_1)
+
+    def h_start(self, slope: float) -> float:
+        """Deepest layer that stays at rest on ``slope`` [rad],
+        ``mu_start(h_start) = tan(slope)`` [m]; ``inf`` at or below ``delta_3``, 0 at or
+        above ``atan(tan d3 + tan d2 - tan d1)``."""
+        t = math.tan(slope)
+        top = self.mu_3 + self.mu_2 - self.mu_1
+        if t <= self.mu_3:
+            return math.inf
+        if t >= top:
+            return 0.0
+        return self.L * (top - t) / (t - self.mu_3)
+
+
+Friction = Union[Frictionless, Coulomb, MuI, PouliquenForterre]
+#: The friction law classes a scene accepts.
+FRICTION_LAWS = (Frictionless, Coulomb, MuI, PouliquenForterre)
 
 
 # --------------------------------------------------------------------------- releases
@@ -242,12 +399,13 @@ class Scene:
         Number of cells down-slope and across.
     slope : float
         Inclination of the plane theta [rad].
-    friction : Frictionless, Coulomb or MuI
+    friction : Frictionless, Coulomb, MuI or PouliquenForterre
         The basal friction law (always explicit).
     releases : tuple of Cylinder, Box or Cone
         The initial material; the first one defines the release axis (origin of results).
     grain_diameter : float
-        Grain diameter d [m] (used by mu(I) and as the default front threshold).
+        Grain diameter d [m] (used by mu(I) and as the default front threshold; the
+        Pouliquen-Forterre law has its own length scale L).
     gamma : tuple of 3 floats
         Shape factors (Gamma1, Gamma2, Gamma3) [-].
     cfl : float
@@ -327,8 +485,9 @@ class Scene:
             self._check_values(problems)
         check_releases(self, problems, domain=typed)
         check_outputs(self.outputs, problems)
-        if not isinstance(self.friction, (Frictionless, Coulomb, MuI)):
-            problems.append(f"friction must be Frictionless, Coulomb or MuI, got "
+        if not isinstance(self.friction, FRICTION_LAWS):
+            problems.append(f"friction must be Frictionless, Coulomb, MuI or "
+                            f"PouliquenForterre, got "
                             f"{kind_of(self.friction)}: {show(self.friction)}")
         raise_problems("Scene", problems)
 
@@ -481,7 +640,7 @@ def paper_scene(
         Column height [m].
     slope : float
         Plane inclination [rad].
-    friction : Frictionless, Coulomb or MuI
+    friction : Frictionless, Coulomb, MuI or PouliquenForterre
         Friction law.
     r0 : float
         Column radius [m] (5 cm in the paper).

@@ -18,7 +18,7 @@ from slumplab._version import __version__
 from .arrest import no_arrest_reason
 from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
-from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene
+from .scene import Box, Coulomb, Frictionless, MuI, Outputs, PouliquenForterre, Scene
 from .threads import current_threads, numba_threads, set_numba_threads
 
 # numba's OpenMP threads wait at the end of every parallel step.  GNU OpenMP spins there by
@@ -178,8 +178,8 @@ def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
     """The compile-time specialisation a scene calls for: (friction, gamma, hllc, order).
 
     A frictionless scene runs the Coulomb kernel (with mu = 0), and the Coulomb kernel takes
-    shape factors at run time, so ``gamma`` is True only for mu(I) with some shape factor
-    other than 1: the effects that cost run time when compiled in are specialised, the
+    shape factors at run time, so ``gamma`` is True only for mu(I) or Pouliquen-Forterre with
+    some shape factor other than 1: the effects that cost run time when compiled in are specialised, the
     others are not (the same bits as fully specialised kernels; see docs/performance.md).
     """
     fr = scene.friction
@@ -188,13 +188,17 @@ def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
     if isinstance(fr, MuI):
         return (ks.MU_I, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc",
                 scene.order)
+    if isinstance(fr, PouliquenForterre):
+        return (ks.POULIQUEN, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc",
+                scene.order)
     raise TypeError(fr)  # pragma: no cover - Scene validates
 
 
 def variant_name(flags: tuple[int, bool, bool, int]) -> str:
-    """A readable name of a kernel variant, e.g. ``"coulomb-hllc-o1"``, ``"mui-gamma-hll-o2"``."""
+    """A readable name of a kernel variant, e.g. ``"coulomb-hllc-o1"``, ``"mui-gamma-hll-o2"``,
+    ``"pf-hllc-o2"``."""
     kind, gamma, hllc, order = flags
-    law = {ks.COULOMB: "coulomb", ks.MU_I: "mui"}[kind]
+    law = {ks.COULOMB: "coulomb", ks.MU_I: "mui", ks.POULIQUEN: "pf"}[kind]
     return f"{law}{'-gamma' if gamma else ''}-{'hllc' if hllc else 'hll'}-o{order}"
 
 
@@ -213,6 +217,14 @@ def kernel_parameters(scene: Scene) -> np.ndarray:
         p[ks.P_MU] = fr.mu_s
         p[ks.P_MU2] = fr.mu_2
         p[ks.P_I0] = fr.I0
+    elif isinstance(fr, PouliquenForterre):
+        p[ks.P_MU] = fr.mu_1
+        p[ks.P_MU2] = fr.mu_2
+        p[ks.P_MU3] = fr.mu_3
+        p[ks.P_DMU] = fr.mu_2 - fr.mu_1
+        p[ks.P_L] = fr.L
+        p[ks.P_BETA] = fr.beta
+        p[ks.P_GEXP] = fr.gamma
     p[ks.P_D] = scene.grain_diameter
     p[ks.P_HDRY] = scene.h_dry
     p[ks.P_G1], p[ks.P_G2], p[ks.P_G3] = scene.gamma

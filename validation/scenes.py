@@ -17,15 +17,22 @@ import pint
 
 from slumplab.model import paper
 from slumplab.labdata.safetoml import TOMLError, load_toml
-from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, Scene, cylinder_height,
-                            paper_scene, warn_if_no_arrest)
+from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, PouliquenForterre, Scene,
+                            cylinder_height, paper_scene, warn_if_no_arrest)
 from slumplab.model.scene import (GROWTH_COPIES, MAX_DEPTH, MAX_GRAIN, MEMORY_LIMIT_BYTES,
                                   MIN_LENGTH, ORDERS)
 
 from .units import parse_quantity_of
 from .units import si
 
-#: The paper's defaults (Section II and III), as the user would write them.
+#: The constant beta of the Pouliquen-Forterre flow rule Fr = beta h / h_stop [-]
+#: (Pouliquen 1999, glass beads; Pouliquen & Forterre 2002).
+PF_BETA = 0.136
+
+#: The paper's defaults (Section II and III), as the user would write them.  The
+#: Pouliquen-Forterre law takes the mu(I) angles (delta_1 = delta_s, delta_2) and, unless
+#: given, the length scale L = 2.5 beta d / I0 that makes its flowing branch the paper's
+#: mu(I) law (:func:`pf_length_scale`); its delta_3 defaults to delta_1 (no hysteresis).
 PAPER_DEFAULTS = {
     "r0": f"{paper.R0 * 100:g} cm",
     "bulk_density": f"{paper.BULK_DENSITY / 1000:g} g/cm^3",
@@ -39,6 +46,8 @@ PAPER_DEFAULTS = {
     "delta_s": "24 deg",
     "delta_2": "30 deg",
     "i0": paper.I0,
+    "delta_1": "24 deg",
+    "beta": PF_BETA,
     "grain": f"{paper.GRAIN_DIAMETER * 1e6:g} um",
     "release_x": f"{paper.RELEASE_X:g} m",
     "t_max": "30 s",
@@ -52,13 +61,37 @@ _QUANTITIES = {
     "edge": ("m", "mm"), "release_x": ("m", "m"), "mass": ("kg", "kg"),
     "bulk_density": ("kg/m^3", "g/cm^3"), "slope": ("rad", "deg"), "delta": ("rad", "deg"),
     "delta_s": ("rad", "deg"), "delta_2": ("rad", "deg"), "t_max": ("s", "s"),
+    "delta_1": ("rad", "deg"), "delta_3": ("rad", "deg"), "length_scale": ("m", "mm"),
     "max_memory": ("B", "GiB"),
 }
 #: options that are bare numbers (integers for the grid)
-_NUMBERS = {"nx": True, "ny": True, "cfl": False, "i0": False, "order": True}
-FRICTIONS = ("coulomb", "mu_i", "none")
+_NUMBERS = {"nx": True, "ny": True, "cfl": False, "i0": False, "order": True, "beta": False}
+FRICTIONS = ("coulomb", "mu_i", "pouliquen_forterre", "none")
 #: Other spellings of a friction law accepted on input (the tables and the API say ``mu_i``).
-FRICTION_ALIASES = {"mui": "mu_i"}
+FRICTION_ALIASES = {"mui": "mu_i", "pf": "pouliquen_forterre"}
+#: The options each friction law reads (besides the grain diameter).
+FRICTION_OPTIONS = {"coulomb": ("delta",), "mu_i": ("delta_s", "delta_2", "i0"),
+                    "pouliquen_forterre": ("delta_1", "delta_2", "delta_3", "length_scale",
+                                           "beta", "i0"),
+                    "none": ()}
+
+
+def pf_length_scale(grain: float, beta: float = PF_BETA, i0: float = paper.I0) -> float:
+    """The Pouliquen-Forterre length scale L [m] whose flowing branch is the mu(I) law.
+
+    The depth-averaged inertial number of the mu(I) law is ``I = 2.5 Fr d / h``; the
+    flowing branch's ``beta h / (L Fr)`` equals ``I0 / I`` for ``L = 2.5 beta d / I0``.
+
+    Parameters
+    ----------
+    grain : float
+        Grain diameter d [m].
+    beta : float
+        The flow rule's constant [-].
+    i0 : float
+        The mu(I) constant I0 [-].
+    """
+    return 2.5 * beta * grain / i0
 
 
 def friction_name(text: str) -> str:
@@ -222,7 +255,7 @@ class SceneRequest:
         Option name -> value: quantities as text (``"10 deg"``) or pint quantities, the grid
         as integers, ``cfl`` and ``i0`` as bare numbers, ``friction`` a name in
         :data:`FRICTIONS` or a :class:`model.Coulomb` / :class:`model.MuI` /
-        :class:`model.Frictionless`.  Missing options take :data:`PAPER_DEFAULTS`
+        :class:`model.PouliquenForterre` / :class:`model.Frictionless`.  Missing options take :data:`PAPER_DEFAULTS`
         (listed by :attr:`defaults_used`).
     cli : bool
         Name options as command-line flags (``--r0``) in messages, else as keywords.
@@ -243,8 +276,10 @@ class SceneRequest:
             need += ["mass", "bulk_density"]
         kind = given.get("friction", PAPER_DEFAULTS["friction"])
         if isinstance(kind, str):
-            need += {"coulomb": ["delta"], "mu_i": ["delta_s", "delta_2", "i0"]}.get(
-                friction_name(kind), [])
+            law = friction_name(kind)
+            need += list(FRICTION_OPTIONS.get(law, ()))
+            if law == "pouliquen_forterre" and "length_scale" in given:
+                need.remove("i0")
         return {k: PAPER_DEFAULTS[k] for k in PAPER_DEFAULTS if k in need and k not in given}
 
     @property
@@ -257,7 +292,7 @@ class SceneRequest:
         """The friction law these options describe (:class:`model.Coulomb`, ...)."""
         o = {**PAPER_DEFAULTS, **self._given()}
         fr = o["friction"]
-        if isinstance(fr, (Coulomb, MuI, Frictionless)):
+        if isinstance(fr, (Coulomb, MuI, PouliquenForterre, Frictionless)):
             return fr
         kind = friction_name(fr) if isinstance(fr, str) else None
         cli = self.cli
@@ -273,10 +308,40 @@ class SceneRequest:
                 raise SceneInputError(f"{flag('delta_s', cli)} {o['delta_s']!r} must not exceed "
                                       f"{flag('delta_2', cli)} {o['delta_2']!r}")
             return MuI(ds, d2, i0)
+        if kind == "pouliquen_forterre":
+            return self._pouliquen_forterre(o)
         if kind == "none":
             return Frictionless()
         raise SceneInputError(f"{flag('friction', cli)} must be one of {FRICTIONS}, got "
                               f"{fr!r}"[:200])
+
+    def _pouliquen_forterre(self, o: dict) -> PouliquenForterre:
+        """The Pouliquen-Forterre law of the options ``o`` (defaults filled in)."""
+        cli = self.cli
+        d1 = _angle("delta_1", o["delta_1"], cli=cli)
+        d2 = _angle("delta_2", o["delta_2"], cli=cli)
+        d3 = _angle("delta_3", o["delta_3"], cli=cli) if o.get("delta_3") is not None else None
+        beta = _number("beta", o["beta"], cli=cli)
+        if not 0 < beta <= 10:
+            raise SceneInputError(f"{flag('beta', cli)} must lie in (0, 10], got {o['beta']!r}")
+        if d1 > d2:
+            raise SceneInputError(f"{flag('delta_1', cli)} {o['delta_1']!r} must not exceed "
+                                  f"{flag('delta_2', cli)} {o['delta_2']!r}")
+        if d3 is not None and d3 < d1:
+            raise SceneInputError(f"{flag('delta_3', cli)} {o['delta_3']!r} must not be below "
+                                  f"{flag('delta_1', cli)} {o['delta_1']!r}")
+        if o.get("length_scale") is not None:
+            length = _positive("length_scale", o["length_scale"], cli=cli, upper=MAX_DEPTH)
+        else:
+            i0 = _number("i0", o["i0"], cli=cli)
+            if not i0 > 0:
+                raise SceneInputError(f"{flag('i0', cli)} must be positive, got {o['i0']!r}")
+            grain = _positive("grain", o["grain"], cli=cli, lower=MIN_LENGTH, upper=MAX_GRAIN)
+            length = pf_length_scale(grain, beta, i0)
+        try:
+            return PouliquenForterre(d1, d2, length, beta=beta, delta_3=d3)
+        except ValueError as exc:
+            raise SceneInputError(str(exc)) from None
 
     def scene(self, **scene_fields) -> Scene:
         """The solver's Scene for these options (SI floats)."""

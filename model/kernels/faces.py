@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+from .params import COULOMB, P_DMU, P_L, P_MU3, POULIQUEN
 from .riemann import face_flux_c  # noqa: F401 - bound in every variant's namespace
 from .variants import template
 
@@ -27,6 +28,7 @@ face_flux_gam = face_flux_c
 FACES_TEMPLATES: dict = {}
 
 # Placeholders of the compile-time switches (see variants.specialise).
+FRIC = COULOMB
 HOLD = True
 GAM = False
 ORDER = 1
@@ -34,7 +36,7 @@ ORDER = 1
 
 @template(FACES_TEMPLATES)
 def face(hcL, ucL, vcL, hcR, ucR, vcR, hL, unL, utL, cL, hR, unR, utR, cR, gp, gam_n, gam_t,
-         drive, mus, inv_dx, hdry, hthin):
+         drive, mus, inv_dx, hdry, hthin, p):
     """Flux through a face: (F_h, F_n seen by L, F_n seen by R, F_t, signal speed).
 
     Closure, rest and hold are judged on the two cells (depth ``hc*``, normal and
@@ -46,6 +48,14 @@ def face(hcL, ucL, vcL, hcR, ucR, vcR, hL, unL, utL, cL, hR, unR, utR, cR, gp, g
     exactly 0; a dry cell is at rest) is held when friction can hold the force across it,
     ``|(h_L - h_R)/dx + n_x tan(theta)| <= mu_s``: no mass, no tangential momentum, only
     each side's own hydrostatic pressure.
+
+    Under the Pouliquen-Forterre law (``FRIC == POULIQUEN``) the friction a layer at rest holds
+    depends on its depth, ``mu_start(h)`` (read from the parameter vector ``p``), and
+    decreases with it: the face is held with the smaller of the two cells' values, that of
+    the deeper one, so a face is held only where the friction of both cells can hold it
+    (never by friction neither side has).  An arrested deposit, in which every face
+    between resting cells of unequal depth is held (a face that is not moves mass), stays
+    exactly at rest: the step after arrest repeats it.
     """
     if hcL < hdry and hcR < hdry:
         return 0.0, 0.0, 0.0, 0.0, 0.0
@@ -53,7 +63,10 @@ def face(hcL, ucL, vcL, hcR, ucR, vcR, hL, unL, utL, cL, hR, unR, utR, cR, gp, g
         if ucL == 0.0 and vcL == 0.0 and ucR == 0.0 and vcR == 0.0:
             if hcL == 0.0 and hcR == 0.0:
                 return 0.0, 0.0, 0.0, 0.0, 0.0
-            if abs((hcL - hcR) * inv_dx + drive) <= mus:
+            hold = mus
+            if FRIC == POULIQUEN:
+                hold = p[P_MU3] + p[P_DMU] / (1.0 + max(hcL, hcR) / p[P_L])
+            if abs((hcL - hcR) * inv_dx + drive) <= hold:
                 return 0.0, 0.5 * gp * hcL * hcL, 0.5 * gp * hcR * hcR, 0.0, 0.0
     if GAM and (gam_n != 1.0 or gam_t != 1.0) and hcL >= hthin and hcR >= hthin:
         # Shape factors act only where the layer is thick: at a thin front the upwind
@@ -93,16 +106,17 @@ def half_slopes(hm, um, vm, h0, u0, v0, hp, up, vp, hdry):
 
 @template(FACES_TEMPLATES)
 def face_of(hm, um, vm, hl, ul, vl, cl, hr, ur, vr, cr, hp, up, vp, gp, gam_n, gam_t, drive,
-            mus, inv_dx, hdry, hthin):
+            mus, inv_dx, hdry, hthin, p):
     """:func:`face` between cells l and r, given in the face's frame (normal, tangential
-    velocity, sound speed) with their outer neighbours m and p (read at second order)."""
+    velocity, sound speed) with their outer neighbours m and p (read at second order);
+    ``p`` is the parameter vector (read by the Pouliquen-Forterre hold test only)."""
     if ORDER == 1:
         return face(hl, ul, vl, hr, ur, vr, hl, ul, vl, cl, hr, ur, vr, cr, gp, gam_n, gam_t,
-                    drive, mus, inv_dx, hdry, hthin)
+                    drive, mus, inv_dx, hdry, hthin, p)
     dhl, dul, dvl = half_slopes(hm, um, vm, hl, ul, vl, hr, ur, vr, hdry)
     dhr, dur, dvr = half_slopes(hl, ul, vl, hr, ur, vr, hp, up, vp, hdry)
     fl = hl + dhl
     fr = hr - dhr
     return face(hl, ul, vl, hr, ur, vr, fl, ul + dul, vl + dvl, math.sqrt(gp * fl),
                 fr, ur - dur, vr - dvr, math.sqrt(gp * fr), gp, gam_n, gam_t, drive, mus,
-                inv_dx, hdry, hthin)
+                inv_dx, hdry, hthin, p)

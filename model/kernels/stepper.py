@@ -3,10 +3,11 @@
 :func:`get_kernels` builds, once per combination of effects, a run loop and the parallel
 step kernel it calls, specialised at compile time on:
 
-* the friction law, Coulomb or mu(I): no inertial number under Coulomb friction.  A
+* the friction law, Coulomb, mu(I) or Pouliquen-Forterre: no inertial number under
+  Coulomb friction, no depth-dependent threshold but under Pouliquen-Forterre.  A
   frictionless scene runs the Coulomb kernel with ``mu = 0``, which skips the friction
   and the held faces at run time;
-* for mu(I), whether any shape factor differs from 1: no Gamma arithmetic otherwise.  The
+* for mu(I) and Pouliquen-Forterre, whether any shape factor differs from 1: no Gamma arithmetic otherwise.  The
   Coulomb kernel always takes shape factors at run time: a face whose factors differ from
   1 calls a Riemann-solver clone with them, every other face the plug-flow clone;
 * the Riemann solver (HLLC or HLL);
@@ -45,9 +46,9 @@ from .faces import FACES_TEMPLATES, face_of  # noqa: F401 - face_of: bound in ev
 from .riemann import RIEMANN_TEMPLATES
 from .variants import specialise, template
 
-# Friction kinds of the kernel variants (compile-time constants); a frictionless scene runs
-# the Coulomb kernel with mu = 0.
-COULOMB, MU_I = 1, 2
+# Friction kinds of the kernel variants (model.kernels.params): COULOMB (also a frictionless
+# scene, with mu = 0), MU_I, POULIQUEN (Pouliquen & Forterre's 2002 law).
+from .params import COULOMB, FRICTION_KINDS, MU_I, POULIQUEN  # noqa: E402,F401
 
 # Run-loop exit codes.
 RUN_ARRESTED = 0
@@ -63,10 +64,12 @@ RUN_THREADS = 7
 _IMIN, _IMAX, _JMIN, _JMAX, _AMAX, _MOVING, _CHANGED, _BAD_I, _BAD_J, _OUT, _SMAX = range(11)
 _NRED = 11
 
-#: Index of the parameter vector (floats passed to the kernels).
-(P_DX, P_GP, P_GSIN, P_TAN, P_MU, P_MU2, P_I0, P_D, P_HDRY, P_G1, P_G2, P_G3, P_CFL,
- P_HTHIN, P_OUT_TOL) = range(15)
-N_PARAMS = 15
+# Indices of the parameter vector (model.kernels.params), bound here for the kernels and
+# for callers (``ks.P_MU``).
+from .params import (  # noqa: E402,F401
+    N_PARAMS, P_BETA, P_CFL, P_D, P_DMU, P_DX, P_G1, P_G2, P_G3, P_GEXP, P_GP, P_GSIN,
+    P_HDRY, P_HTHIN, P_I0, P_L, P_MU, P_MU2, P_MU3, P_OUT_TOL, P_TAN,
+)
 
 #: Templates of this module, by name.
 STEPPER_TEMPLATES: dict = {}
@@ -115,6 +118,13 @@ def cell_speed(h, mx, my, p):
 def relax(hnew, mx, my, dt, p):
     """Source and friction after the hyperbolic update (paper eqs 11-12).
 
+    Coulomb and mu(I) stop a cell whose momentum the friction of its state takes up in dt.
+    The Pouliquen-Forterre law stops it on its static branch, ``mu_start(h)``, the
+    depth-dependent friction a layer at rest holds, and otherwise applies its flowing
+    branch at the new state (implicitly: that branch grows with the Froude number, so an
+    explicit friction would stop, or reverse, a layer that has just started to move), or
+    its intermediate branch below ``Fr = beta``.
+
     The down-slope gravity source is always applied: on a flat plane it adds exactly 0
     (``g sin 0 = 0``), which costs one multiply-add and saves a compiled variant.  Coulomb
     friction with ``mu = 0`` (a frictionless scene) is the source alone.
@@ -125,6 +135,38 @@ def relax(hnew, mx, my, dt, p):
     if FRIC == COULOMB and p[P_MU] == 0.0:
         return mx, my
     mnorm = math.sqrt(mx * mx + my * my)
+    if FRIC == POULIQUEN:
+        # Pouliquen & Forterre (2002).  The cell stops if the most friction a layer of its
+        # depth holds at rest, mu_start(h), takes up its momentum in dt (the depth-dependent
+        # threshold).  Otherwise friction acts at the new state: on the flowing branch
+        # mu = mu_1 + dmu m / (K + m) grows with the momentum m (K = beta h^2 c / L, the
+        # flowing branch's beta h / (L Fr) = K / m), so m + a mu(m) = |m*|, a = dt g' h,
+        # has one root, a quadratic's positive one, and a steady uniform flow is a fixed
+        # point of the step.  A root below Fr = beta falls on the intermediate branch,
+        # which is evaluated once, at m = |m*| - a mu_stop(h), and never reverses m*.
+        depth = 1.0 / (1.0 + hnew / p[P_L])
+        a = dt * p[P_GP] * hnew
+        mu_start = p[P_MU3] + p[P_DMU] * depth
+        if mnorm <= a * mu_start:
+            return 0.0, 0.0
+        c_h = hnew * math.sqrt(p[P_GP] * hnew)  # momentum of Fr = 1
+        m_beta = p[P_BETA] * c_h
+        k = m_beta * hnew / p[P_L]
+        b = mnorm - a * p[P_MU]  # > 0: mu_start >= mu_1
+        bq = k + a * p[P_DMU] - b
+        if bq > 0.0:  # m^2 + bq m - b k = 0, in the form without cancellation
+            q = bq / k
+            m = 2.0 * b / (q + math.sqrt(q * q + 4.0 * b / k))
+        else:
+            m = 0.5 * (math.sqrt(bq * bq + 4.0 * b * k) - bq)
+        if not m >= m_beta:
+            mu_stop = p[P_MU] + p[P_DMU] * depth
+            m = mnorm - a * mu_stop
+            if mu_start != mu_stop:
+                mu = mu_start + (m / m_beta) ** p[P_GEXP] * (mu_stop - mu_start)
+                m = mnorm - a * mu
+        f = m / mnorm
+        return mx * f, my * f
     if FRIC == COULOMB:
         mu = p[P_MU]
     else:
@@ -270,7 +312,7 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
             fh, fnl, fnr, ft, s = face_of(
                 h[im, j], pm[0, j], pm[1, j], h[ic, j], pc[0, j], pc[1, j], pc[2, j],
                 h[inx, j], pn[0, j], pn[1, j], pn[2, j], h[ip, j], pp[0, j], pp[1, j],
-                gp, g1, g2, drive, mus, inv_dx, hdry, hthin)
+                gp, g1, g2, drive, mus, inv_dx, hdry, hthin, p)
             if s > smax:
                 smax = s
             up[0, j] = fh
@@ -298,7 +340,7 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
             gh_t, gnl_t, gnr_t, gt_t, s = face_of(
                 h[i, jm], pc[1, jm], pc[0, jm], h[i, jl], pc[1, jl], pc[0, jl], pc[2, jl],
                 h[i, jr], pc[1, jr], pc[0, jr], pc[2, jr], h[i, jp], pc[1, jp], pc[0, jp],
-                gp, g3, g2, 0.0, mus, inv_dx, hdry, hthin)
+                gp, g3, g2, 0.0, mus, inv_dx, hdry, hthin, p)
             if s > smax:
                 smax = s
             if j + 1 == 0:
@@ -536,7 +578,7 @@ def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
         built to be inlined into their callers; they compile on their own only when called
         from Python (as tests do).
     """
-    if friction not in (COULOMB, MU_I) or order not in (1, 2):
+    if friction not in FRICTION_KINDS or order not in (1, 2):
         raise ValueError(f"no kernel variant for friction={friction!r}, order={order!r}")
     # a Coulomb kernel always takes shape factors at run time (one variant, with or without)
     return _variant(friction, bool(gamma) or friction == COULOMB, bool(hllc), order)
@@ -545,7 +587,9 @@ def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
 @lru_cache(maxsize=None)
 def _variant(friction: int, gamma: bool, hllc: bool, order: int):
     """:func:`kernel_namespace` for one variant, its arguments normalised (built once)."""
-    switches = {"FRIC": friction, "HOLD": friction == MU_I, "GAM": gamma, "PLUG": True,
+    # friction is certain under mu(I) and Pouliquen-Forterre: every face may be held
+    switches = {"FRIC": friction, "HOLD": friction in (MU_I, POULIQUEN), "GAM": gamma,
+                "PLUG": True,
                 "HLLC": bool(hllc), "ORDER": order}
     # numba's on-disk cache keys a function on its qualified name, code and closure, not
     # on its globals or on the functions it calls: the variant and a hash of the kernel
@@ -576,7 +620,7 @@ def get_kernels(friction: int, gamma: bool, hllc: bool, order: int = 1):
     Parameters
     ----------
     friction : int
-        COULOMB (also for a frictionless scene, with mu = 0) or MU_I.
+        COULOMB (also for a frictionless scene, with mu = 0), MU_I or POULIQUEN.
     gamma : bool
         Some shape factor differs from 1 (the Coulomb kernel handles shape factors either
         way: the flag makes a difference to mu(I) only).

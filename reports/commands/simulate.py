@@ -24,7 +24,8 @@ from .options import INTEGER, REAL, RESOLUTION_HELP, friction_choice
 
 #: CLI option -> SceneRequest key.
 _OPTIONS = ("mass", "h0", "r0", "bulk_density", "slope", "friction", "delta", "delta_s",
-            "delta_2", "i0", "grain", "nx", "ny", "release_x", "t_max", "cfl", "order")
+            "delta_2", "i0", "delta_1", "delta_3", "length_scale", "beta", "grain", "nx", "ny",
+            "release_x", "t_max", "cfl", "order")
 
 
 def register(sub) -> None:
@@ -44,15 +45,30 @@ def register(sub) -> None:
     p.add_argument("--bulk-density", dest="bulk_density", metavar="RHO",
                    help="bulk density of the released grains (default 1.4g/cm^3)")
     p.add_argument("--slope", metavar="ANGLE", help="plane inclination, e.g. 10deg (default)")
-    p.add_argument("--friction", type=friction_choice, choices=("coulomb", "mu_i", "none"),
+    p.add_argument("--friction", type=friction_choice,
+                   choices=("coulomb", "mu_i", "pouliquen_forterre", "none"),
                    help="friction law: coulomb (default; angle --delta), mu_i (angles "
-                        "--delta-s, --delta-2 and --i0; 'mui' is accepted too) or none")
+                        "--delta-s, --delta-2 and --i0; 'mui' is accepted too), "
+                        "pouliquen_forterre (Pouliquen & Forterre 2002, with a length scale: "
+                        "--delta-1, --delta-2, --delta-3, --length-scale, --beta; 'pf' is "
+                        "accepted too) or none")
     p.add_argument("--delta", metavar="ANGLE", help="Coulomb friction angle (default 30deg)")
     p.add_argument("--delta-s", dest="delta_s", metavar="ANGLE",
                    help="mu(I) delta_s (default 24deg)")
     p.add_argument("--delta-2", dest="delta_2", metavar="ANGLE",
                    help="mu(I) delta_2 (default 30deg)")
     p.add_argument("--i0", type=REAL, metavar="I0", help="mu(I) I0 (default 0.3)")
+    p.add_argument("--delta-1", dest="delta_1", metavar="ANGLE",
+                   help="Pouliquen-Forterre delta_1, the friction angle of thick layers "
+                        "(default 24deg; --delta-2 is its thin-layer angle)")
+    p.add_argument("--delta-3", dest="delta_3", metavar="ANGLE",
+                   help="Pouliquen-Forterre delta_3, the start angle of thick layers at rest "
+                        "(default: delta_1, no hysteresis)")
+    p.add_argument("--length-scale", dest="length_scale", metavar="L",
+                   help="Pouliquen-Forterre length scale L, e.g. 0.65mm (default 2.5 beta "
+                        "grain / I0, which makes the flowing branch the mu(I) law)")
+    p.add_argument("--beta", type=REAL, metavar="BETA",
+                   help="Pouliquen-Forterre flow-rule constant beta (default 0.136)")
     p.add_argument("--grain", metavar="D", help="grain diameter (default 100um)")
     p.add_argument("--resolution", "--dx", dest="resolution", metavar="R",
                    help=RESOLUTION_HELP + "; the grid covers the paper's 2 m x 1.2 m plane "
@@ -267,7 +283,7 @@ def deposit_figure(result):
 
 def scene_text(scene) -> str:
     """A scene in two lines for a figure title: release and slope; friction and grid."""
-    from slumplab.model import Coulomb, MuI
+    from slumplab.model import Coulomb, MuI, PouliquenForterre
 
     deg = math.degrees
     fr = scene.friction
@@ -276,6 +292,9 @@ def scene_text(scene) -> str:
     elif isinstance(fr, MuI):
         law = (f"mu(I) delta_s = {deg(fr.delta_s):.3g} deg, delta_2 = {deg(fr.delta_2):.3g} "
                f"deg, I0 = {fr.I0:.3g}")
+    elif isinstance(fr, PouliquenForterre):
+        law = (f"Pouliquen-Forterre delta_1 = {deg(fr.delta_1):.3g} deg, delta_2 = "
+               f"{deg(fr.delta_2):.3g} deg, L = {fr.L * 1000:.3g} mm")
     else:
         law = "no friction"
     rel = scene.releases[0] if getattr(scene, "releases", None) else None

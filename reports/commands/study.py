@@ -1,4 +1,5 @@
-"""``slumplab study cost`` and ``slumplab study stability``.
+"""``slumplab study cost``, ``slumplab study stability`` and ``slumplab study
+runout-convergence``.
 
 * ``study cost``: the accuracy-against-cost study (:mod:`validation.studies.cost`): a table of
   error against wall time per case, grid spacing and scheme option, the observed orders, the
@@ -8,7 +9,11 @@
 * ``study stability``: the hard cases (:mod:`validation.studies.stability`); ``--json``
   prints ``{"rows": [...], "all_clean": bool}``; exit code 1 unless every case is clean.
 
-``--out DIR`` writes CSV, JSON, Markdown and (for cost) a PNG of error against time.
+* ``study runout-convergence``: the one-grain runout of the paper's releases under the
+  three friction laws over a ladder of cell sizes (:mod:`validation.studies.runout`);
+  ``--json`` prints ``{"rows", "convergence", "overestimate", "finding", "info"}``.
+
+``--out DIR`` writes CSV, JSON, Markdown and (for cost and runout-convergence) a PNG.
 """
 
 from __future__ import annotations
@@ -92,6 +97,37 @@ def register(subparsers) -> None:
     s.add_argument("--out", metavar="DIR", help="write CSV, JSON and Markdown here")
     s.add_argument("--quiet", action="store_true", help="no progress lines")
     s.set_defaults(func=run_stability)
+
+    r = sub.add_parser(
+        "runout-convergence",
+        help="does the one-grain runout converge? the paper's releases under the three laws",
+        description="Run the paper's releases (M = 0.5, 1.5, 2.5 kg at 0, 10, 15 deg) under "
+                    "Coulomb 30 deg, mu(I) (delta_s 24 deg, 22 deg at 15 deg; delta_2 30 deg) "
+                    "and Pouliquen-Forterre (the same angles, beta 0.136, L = 2.5 beta d / "
+                    "I0: the mu(I) flowing branch with a depth-dependent static branch) on a "
+                    "ladder of cell sizes; report the one-grain x_d, x_up, y_inf and h_inf, "
+                    "their changes and observed order, whether the one-grain x_d converged, "
+                    "and, at the paper's 2.5 mm grid, how much of the paper's 10-20 % "
+                    "(1.5 kg) and 20-35 % (2.5 kg) runout overestimate the length scale "
+                    "removes.")
+    r.add_argument("--finest", metavar="DX", default="1.25mm",
+                   help="finest cell size (default 1.25mm; down to 0.3125mm)")
+    r.add_argument("--coarsest", metavar="DX", default="5mm",
+                   help="coarsest cell size (default 5mm)")
+    r.add_argument("--cases", metavar="NAMES",
+                   help="comma-separated releases or patterns: M0.5-th10, 'M2.5-*', all "
+                        "(default all nine)")
+    r.add_argument("--laws", metavar="LAWS",
+                   help="comma-separated laws: coulomb, mu_i, pouliquen_forterre (default all)")
+    r.add_argument("--order", type=INTEGER, choices=(1, 2), default=2,
+                   help="the scheme's order (default 2)")
+    r.add_argument("--rows", metavar="FILE",
+                   help="runout.json of an earlier study (or JSON lines of its rows): runs "
+                        "it holds are taken from it, not repeated")
+    r.add_argument("--json", action="store_true", help="print the study as JSON")
+    r.add_argument("--out", metavar="DIR", help="write JSON, CSV, Markdown and a PNG here")
+    r.add_argument("--quiet", action="store_true", help="no progress lines")
+    r.set_defaults(func=run_runout)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
@@ -368,3 +404,147 @@ def run_stability(args) -> int:
         if args.out:
             print(f"written to {args.out}")
     return 0 if d["all_clean"] else 1
+
+
+# --------------------------------------------------------------------------- runout
+def _runout_spacings(args) -> list[float]:
+    from slumplab.validation.studies.runout import SPACINGS
+    from slumplab.validation.units import UnitInputError, parse_length
+
+    try:
+        finest = parse_length(args.finest)
+        coarsest = parse_length(args.coarsest)
+    except UnitInputError as exc:
+        raise UsageError(str(exc)) from None
+    out = [d for d in SPACINGS if finest * (1 - 1e-9) <= d <= coarsest * (1 + 1e-9)]
+    if len(out) < 2:
+        raise UsageError(f"--coarsest {args.coarsest} and --finest {args.finest} leave fewer "
+                         "than two of the study's cell sizes ("
+                         + ", ".join(f"{d * 1e3:g} mm" for d in SPACINGS) + ")")
+    return out
+
+
+def _read_rows(path: str) -> list[dict]:
+    """Rows of an earlier runout study: its runout.json, or one JSON row per line."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise UsageError(f"--rows: cannot read {echo(path)}: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(text)
+        rows = data["rows"] if isinstance(data, dict) else data
+    except (json.JSONDecodeError, KeyError, TypeError):
+        try:
+            rows = [json.loads(line) for line in text.splitlines() if line.strip()]
+        except json.JSONDecodeError as exc:
+            raise UsageError(f"--rows: {echo(path)} is neither a runout.json nor JSON lines "
+                             f"of rows ({exc})") from None
+    need = {"case", "law", "dx_m", "order", "status", "x_d"}
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and need <= set(r)
+                                             for r in rows):
+        raise UsageError(f"--rows: {echo(path)} holds no runout-study rows (each needs "
+                         + ", ".join(sorted(need)) + ")")
+    return rows
+
+
+def run_runout(args) -> int:
+    from slumplab.validation.studies import runout as R
+
+    spacings = _runout_spacings(args)
+    try:
+        releases = R.select_releases(args.cases)
+        laws = R.select_laws(args.laws)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    rows = _read_rows(args.rows) if args.rows else None
+    out = _prepare_out(args.out, "study runout-convergence")
+    study = R.run_runout_study(releases, laws, spacings, order=args.order,
+                               progress=_progress(args), rows=rows)
+    d = json_ready(study.as_dict())
+    if out is not None:
+        _staged(out, "study runout-convergence", lambda stage: _write_runout(stage, d))
+    if args.json:
+        print(json.dumps(d))
+    else:
+        _print_runout(d)
+        if args.out:
+            print(f"\nwritten to {args.out}")
+    return 0
+
+
+def _print_runout(d: dict) -> None:
+    info = d["info"]
+    print(f"One-grain runout: {len(d['rows'])} runs, order {info['order']}, edge at one grain "
+          f"({info['grain_diameter_m'] * 1e6:g} um); x_d at the 1 mm edge beside it\n")
+    _print_table(["case", "law", "dx [mm]", "status", "x_d [cm]", "x_up [cm]", "y_inf [cm]",
+                  "h_inf [mm]", "x_d 1mm [cm]", "wall [s]"],
+                 [[r["case"], r["law"], r["dx_m"] * 1e3, r["status"], r["x_d"] * 100,
+                   r["x_up"] * 100, r["y_inf"] * 100, r["h_inf"] * 1e3, r["x_d_1mm"] * 100,
+                   r["wall_time_s"]] for r in d["rows"]])
+    print("\none-grain x_d: last change (relative to the finest grid), observed order "
+          "(three finest grids), converged (last change <= "
+          f"{info['converged_tolerance']:.0%} and shrinking)")
+    _print_table(["case", "law", "last change", "order", "converged", "x_d 1mm last change"],
+                 [[c, law, v["x_d"]["last_change"], v["x_d"]["order"], v["x_d"]["converged"],
+                   v["x_d_1mm"]["last_change"]]
+                  for c, per in d["convergence"].items() for law, v in per.items()])
+    if d["overestimate"]:
+        print("\nat the paper's grid: Pouliquen-Forterre against mu(I), and the share of the "
+              "paper's overestimate (low, high end) that change removes")
+        _print_table(["case", "x_d mu(I) [cm]", "x_d PF [cm]", "change", "share removed",
+                      "1mm change", "1mm share removed"],
+                     [[o["case"], o["x_d_mu_i"] * 100, o["x_d_pf"] * 100, o["x_d_change"],
+                       " / ".join(_fmt(v) for v in o["x_d_share_removed"]),
+                       o["x_d_1mm_change"],
+                       " / ".join(_fmt(v) for v in o["x_d_1mm_share_removed"])]
+                      for o in d["overestimate"]])
+    print("\nfinding (one-grain x_d):")
+    for law, f in d["finding"].items():
+        print(f"  {law}: converged in {f['converged']} of {f['judged']} releases judged "
+              f"(of {f['releases']}); observed orders "
+              + ", ".join(_fmt(o, ".2g") for o in f["orders"]))
+
+
+def _write_runout(out: Path, d: dict) -> None:
+    from .. import figures as F
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "runout.json").write_text(json.dumps(d, indent=1), encoding="utf-8")
+    _write_csv(out / "runout_rows.csv", d["rows"])
+    import io
+    from contextlib import redirect_stdout
+
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        _print_runout(d)
+    (out / "runout.md").write_text("# One-grain runout under the three friction laws\n\n"
+                                   "```\n" + buf.getvalue() + "```\n", encoding="utf-8")
+    with F.style():
+        fig = runout_figure(d)
+        fig.savefig(out / "runout.png", bbox_inches="tight")
+
+
+def runout_figure(d: dict):
+    """One-grain x_d against cell size, one panel per release, one line per law."""
+    cases = list(d["convergence"])
+    ncols = min(3, len(cases)) or 1
+    nrows = (len(cases) + ncols - 1) // ncols
+    from matplotlib.figure import Figure
+    import numpy as np
+
+    fig = Figure(figsize=(4.0 * ncols, 3.2 * nrows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
+    for ax, case in zip(axes, cases):
+        for law, v in d["convergence"][case].items():
+            c = v["x_d"]
+            ax.plot([x * 1e3 for x in c["dx_m"]], [x * 100 for x in c["values"]], "o-",
+                    label=law)
+        ax.set_xscale("log", base=2)
+        ax.invert_xaxis()
+        ax.set_title(case)
+        ax.set_xlabel("dx [mm]")
+        ax.set_ylabel("one-grain x_d [cm]")
+    for ax in axes[len(cases):]:
+        ax.set_visible(False)
+    axes[0].legend(fontsize="small")
+    return fig

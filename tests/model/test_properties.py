@@ -1,7 +1,7 @@
 """Property tests of the solver: positivity, conservation, symmetry, friction.
 
 Random releases: one to three columns of random radii and heights, random slopes below the
-friction angle, both friction laws.  Grids are small (40 x 40 cells of 1 cm) so that each
+friction angle, the three friction laws.  Grids are small (40 x 40 cells of 1 cm) so that each
 example is cheap once the kernels are compiled.
 """
 
@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from slumplab.model import Coulomb, Cylinder, MuI, Scene, simulate
+from slumplab.model import Coulomb, Cylinder, MuI, PouliquenForterre, Scene, simulate
 
 N = 40
 DX = 0.01
@@ -25,10 +25,15 @@ SETTINGS = settings(max_examples=20, deadline=None,
 
 @st.composite
 def frictions(draw):
-    if draw(st.booleans()):
+    law = draw(st.integers(0, 2))
+    if law == 0:
         return Coulomb(math.radians(draw(st.floats(22.0, 35.0))))
     ds = draw(st.floats(20.0, 28.0))
-    return MuI(math.radians(ds), math.radians(ds + draw(st.floats(0.0, 8.0))))
+    d2 = ds + draw(st.floats(0.0, 8.0))
+    if law == 1:
+        return MuI(math.radians(ds), math.radians(d2))
+    return PouliquenForterre(math.radians(ds), math.radians(d2), draw(st.floats(1e-4, 2e-3)),
+                             delta_3=math.radians(ds + draw(st.floats(0.0, 2.0))))
 
 
 @st.composite
@@ -105,16 +110,17 @@ def test_symmetry_tests_can_fail():
 
 @settings(max_examples=200, deadline=None)
 @given(h=st.floats(1e-6, 0.1), mx=st.floats(-0.5, 0.5), my=st.floats(-0.5, 0.5),
-       dt=st.floats(1e-5, 1e-2), slope=st.floats(0.0, 0.5), mui=st.booleans())
-def test_friction_never_reverses_a_velocity(h, mx, my, dt, slope, mui):
+       dt=st.floats(1e-5, 1e-2), slope=st.floats(0.0, 0.5), law=st.integers(0, 2))
+def test_friction_never_reverses_a_velocity(h, mx, my, dt, slope, law):
     """After the source, friction only shortens the momentum vector m* (or zeroes it)."""
     from slumplab.model.kernels import stepper as ks
     from slumplab.model.solver import kernel_parameters
 
-    friction = MuI(0.4, 0.5) if mui else Coulomb(0.5)
+    friction = {0: Coulomb(0.5), 1: MuI(0.4, 0.5),
+                2: PouliquenForterre(0.4, 0.5, 1e-3, delta_3=0.42)}[law]
     sc = Scene(slope=slope, friction=friction, releases=(Cylinder(0.5, 0.6, 0.05, 0.05),))
     p = kernel_parameters(sc)
-    kind = ks.MU_I if mui else ks.COULOMB
+    kind = (ks.COULOMB, ks.MU_I, ks.POULIQUEN)[law]
     relax = ks.kernel_namespace(kind, False, True, 1).relax
     ox, oy = relax(h, h * mx, h * my, dt, p)
     sx = h * mx + dt * 9.81 * math.sin(slope) * h

@@ -86,7 +86,7 @@ def test_scene_refuses_a_bad_release(release, fragment):
 def test_a_scene_needs_a_release_and_a_friction_law():
     with pytest.raises(ValueError, match="at least one release"):
         Scene(releases=())
-    with pytest.raises(ValueError, match="friction must be Frictionless, Coulomb or MuI"):
+    with pytest.raises(ValueError, match="friction must be Frictionless, Coulomb, MuI or PouliquenForterre"):
         _scene().with_(friction=0.5)
 
 
