@@ -401,7 +401,7 @@ def read_scene_toml(path: str | Path) -> dict:
         data = load_toml(path)
     except TOMLError as exc:
         raise SceneInputError(str(exc)[:300]) from None
-    allowed = set(PAPER_DEFAULTS) | {"h0"}
+    allowed = set(PAPER_DEFAULTS) | {"h0", "delta_3", "length_scale"}
     unknown = sorted(set(data) - allowed)
     if unknown:
         shown = unknown[:10] + ([f"... {len(unknown) - 10} more"] if len(unknown) > 10 else [])

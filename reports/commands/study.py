@@ -100,12 +100,13 @@ def register(subparsers) -> None:
 
     r = sub.add_parser(
         "runout-convergence",
-        help="does the one-grain runout converge? the paper's releases under the three laws",
+        help="does the one-grain runout converge? the paper's releases under each law",
         description="Run the paper's releases (M = 0.5, 1.5, 2.5 kg at 0, 10, 15 deg) under "
                     "Coulomb 30 deg, mu(I) (delta_s 24 deg, 22 deg at 15 deg; delta_2 30 deg) "
                     "and Pouliquen-Forterre (the same angles, beta 0.136, L = 2.5 beta d / "
-                    "I0: the mu(I) flowing branch with a depth-dependent static branch) on a "
-                    "ladder of cell sizes; report the one-grain x_d, x_up, y_inf and h_inf, "
+                    "I0: the mu(I) flowing branch with a depth-dependent static branch) and "
+                    "Pouliquen-Forterre with Pouliquen & Forterre's 2002 glass beads (21, "
+                    "30.7, 22.2 deg, L 0.65 mm) on a ladder of cell sizes; report the one-grain x_d, x_up, y_inf and h_inf, "
                     "their changes and observed order, whether the one-grain x_d converged, "
                     "and, at the paper's 2.5 mm grid, how much of the paper's 10-20 % "
                     "(1.5 kg) and 20-35 % (2.5 kg) runout overestimate the length scale "
@@ -118,7 +119,8 @@ def register(subparsers) -> None:
                    help="comma-separated releases or patterns: M0.5-th10, 'M2.5-*', all "
                         "(default all nine)")
     r.add_argument("--laws", metavar="LAWS",
-                   help="comma-separated laws: coulomb, mu_i, pouliquen_forterre (default all)")
+                   help="comma-separated laws: coulomb, mu_i, pouliquen_forterre, "
+                        "pf_glass_beads (default all)")
     r.add_argument("--order", type=INTEGER, choices=(1, 2), default=2,
                    help="the scheme's order (default 2)")
     r.add_argument("--rows", metavar="FILE",

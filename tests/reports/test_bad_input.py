@@ -376,3 +376,34 @@ def test_user_text_in_report_md_is_inert():
     assert "&lt;img src=x onerror=\"alert(1)\"&gt;" in md
     assert "[click]\\(javascript:alert(1))" in md and "a\\|b" in md
     assert "&amp;lt;script&amp;gt;" in md
+
+
+#: (command line, fragment): the Pouliquen-Forterre options refuse bad input with exit 2.
+PF_CASES = [
+    ("simulate --friction pf --delta-1 31deg --delta-2 30deg", "--delta-1 '31deg' must not "
+     "exceed --delta-2 '30deg'"),
+    ("simulate --friction pouliquen_forterre --delta-3 20deg", "--delta-3 '20deg' must not be "
+     "below --delta-1 '24 deg'"),
+    ("simulate --friction pf --length-scale 0.65", "--length-scale: no unit in '0.65'"),
+    ("simulate --friction pf --length-scale=-1mm", "--length-scale must be positive"),
+    ("simulate --friction pf --beta 0", "--beta must lie in (0, 10]"),
+    ("simulate --friction pf --delta-1 1kg", "--delta-1"),
+    ("study runout-convergence --cases M9-th0", "no release matches 'M9-th0'"),
+    ("study runout-convergence --laws voellmy", "unknown law 'voellmy'"),
+    ("study runout-convergence --finest 5mm --coarsest 5mm", "leave fewer than two"),
+]
+
+
+@pytest.mark.parametrize("line,fragment", PF_CASES, ids=[c[0] for c in PF_CASES])
+def test_pouliquen_forterre_options_refuse_bad_input(line, fragment, capsys):
+    got, err = _run(line.split(), capsys)
+    assert got == 2, err
+    assert fragment in err
+    assert "Traceback" not in err
+
+
+def test_runout_rows_file_is_checked_before_any_run(tmp_path, capsys):
+    f = tmp_path / "rows.json"
+    f.write_text('{"rows": [{"case": "M0.5-th10"}]}', encoding="utf-8")
+    got, err = _run(["study", "runout-convergence", "--rows", str(f)], capsys)
+    assert got == 2 and "holds no runout-study rows" in err

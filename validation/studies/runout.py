@@ -23,6 +23,12 @@ The parameters are fixed beforehand from the sources, never fitted here:
   Pouliquen-Forterre friction keeps its depth-dependent static value ``mu_stop(h)``
   instead of falling to ``tan delta_s``.  What the length scale changes is therefore the
   static branch alone.
+* ``pf_glass_beads``: Pouliquen & Forterre's (2002) own fit for 0.5 mm glass beads on a
+  rough bed of the same beads, as published (delta_1 = 21 deg, delta_2 = 30.7 deg,
+  delta_3 = 22.2 deg, beta = 0.136, L = 0.65 mm; :data:`model.scene.PF2002_GLASS_BEADS`):
+  a length scale six times the one above, and their hysteresis.  Their bed is not the
+  paper's wooden plane nor their beads its 100 um ballotini: a measured length scale, to
+  see what a larger one does, not a model of the paper's experiments.
 
 :func:`overestimate` compares, at the paper's 2.5 mm grid, the large releases' runout
 under Pouliquen-Forterre with mu(I): the paper reports that its model overestimates the
@@ -40,15 +46,17 @@ from dataclasses import dataclass
 
 from slumplab.model import (Coulomb, MuI, PouliquenForterre, cylinder_height, paper,
                             paper_scene, simulate)
+from slumplab.model.scene import PF2002_GLASS_BEADS
 from slumplab.validation.metrics import default_edge_threshold, edge_sensitivity
 from slumplab.validation.scenes import PF_BETA, pf_length_scale
 
 #: The study's releases: (mass [kg], slope [deg]).
 RELEASES = tuple((m, s) for m in (0.5, 1.5, 2.5) for s in (0.0, 10.0, 15.0))
-#: The three laws, by name.
-LAWS = ("coulomb", "mu_i", "pouliquen_forterre")
+#: The laws, by name: the paper's two, Pouliquen-Forterre with the paper's angles, and
+#: Pouliquen-Forterre with Pouliquen & Forterre's (2002) own glass beads.
+LAWS = ("coulomb", "mu_i", "pouliquen_forterre", "pf_glass_beads")
 #: The ladder of cell sizes [m], coarse to fine.
-SPACINGS = (5e-3, 2.5e-3, 1.25e-3, 0.625e-3, 0.3125e-3)
+SPACINGS = (10e-3, 5e-3, 2.5e-3, 1.25e-3, 0.625e-3, 0.3125e-3)
 #: The default ladder [m]: the study's releases at 0.625 mm take far longer than the rest.
 DEFAULT_SPACINGS = (5e-3, 2.5e-3, 1.25e-3)
 #: The metrics reported per run, at the one-grain edge (x_d also at the 1 mm edge).
@@ -88,7 +96,7 @@ def select_releases(spec: str | None):
 
 
 def select_laws(spec: str | None):
-    """The laws named by ``spec`` (comma-separated from :data:`LAWS`; None: all three)."""
+    """The laws named by ``spec`` (comma-separated from :data:`LAWS`; None: all)."""
     from slumplab.validation.scenes import friction_name
 
     if spec is None:
@@ -97,7 +105,7 @@ def select_laws(spec: str | None):
     for part in (p.strip() for p in spec.split(",")):
         if not part:
             continue
-        law = friction_name(part)
+        law = part if part in LAWS else friction_name(part)
         if law not in LAWS:
             raise ValueError(f"unknown law {part!r}; the laws are " + ", ".join(LAWS))
         if law not in out:
@@ -119,6 +127,8 @@ def friction_for(law: str, slope_deg: float):
         return PouliquenForterre(rad(delta_s), rad(30.0),
                                  pf_length_scale(paper.GRAIN_DIAMETER, PF_BETA, paper.I0),
                                  beta=PF_BETA)
+    if law == "pf_glass_beads":
+        return PouliquenForterre(**PF2002_GLASS_BEADS)
     raise ValueError(f"unknown law {law!r}")
 
 
