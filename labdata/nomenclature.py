@@ -144,11 +144,17 @@ _LIST = [
     _c("front_position_uncertainty", QUANTITY, "cm", "standard uncertainty of front_position"),
     # friction parameter sets (Table II) and best fits (Fig. 16)
     _c("set_id", TEXT, "", "friction parameter set identifier"),
-    _c("friction_model", TEXT, "", "coulomb (mu = tan delta) or mu_i (mu(I) law)"),
+    _c("friction_model", TEXT, "", "coulomb (mu = tan delta), mu_i (mu(I) law) or "
+                                   "pouliquen_forterre (Pouliquen & Forterre 2002)"),
     _c("delta", ANGLE, "degree", "constant (Coulomb) friction angle delta"),
     _c("delta_s", ANGLE, "degree", "mu(I) minimum critical friction angle delta_s"),
     _c("delta_2", ANGLE, "degree", "mu(I) limiting friction angle delta_2"),
     _c("i0", RATIO, "dimensionless", "mu(I) constant I0"),
+    _c("delta_1", ANGLE, "degree", "Pouliquen-Forterre friction angle of thick layers delta_1"),
+    _c("delta_3", ANGLE, "degree", "Pouliquen-Forterre start angle of thick layers delta_3 "
+                                   "(empty: delta_1, no hysteresis)"),
+    _c("length_scale", QUANTITY, "mm", "Pouliquen-Forterre length scale L"),
+    _c("beta", RATIO, "dimensionless", "Pouliquen-Forterre flow-rule constant beta"),
     # claims (the paper's stated model-vs-lab comparisons)
     _c("claim_id", TEXT, "", "claim identifier"),
     _c("section", TEXT, "", "paper section holding the statement"),

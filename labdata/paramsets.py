@@ -44,7 +44,9 @@ PROVENANCE = "provenance.json"
 #: Size limit of a provenance file [bytes].
 MAX_PROVENANCE_BYTES = 4 * 1024 * 1024
 
-_UNITS = {"delta": "degree", "delta_s": "degree", "delta_2": "degree", "i0": "dimensionless"}
+_UNITS = {"delta": "degree", "delta_s": "degree", "delta_2": "degree", "i0": "dimensionless",
+          "delta_1": "degree", "delta_3": "degree", "length_scale": "mm",
+          "beta": "dimensionless"}
 
 
 class SavedSetError(StoreError):

@@ -63,15 +63,31 @@ def _release_bounds(mags, p) -> None:
 MAX_I0 = 10.0
 
 #: The parameters each friction model needs (a row without one of them is refused).
-_MODEL_PARAMETERS = {"coulomb": ("delta",), "mu_i": ("delta_s", "delta_2", "i0")}
+_MODEL_PARAMETERS = {"coulomb": ("delta",), "mu_i": ("delta_s", "delta_2", "i0"),
+                     "pouliquen_forterre": ("delta_1", "delta_2")}
+#: Largest Pouliquen-Forterre beta a friction set may state [-] (Pouliquen's is 0.136).
+MAX_BETA = 10.0
 
 
 def _check_friction_sets(mags, texts, rows, p) -> None:
     """Friction angles in (0, 90) degrees, 0 < I0 <= :data:`MAX_I0`, each model's
-    parameters present, delta_s <= delta_2, and each set id once (case-insensitively)."""
-    vals = {c: mags(c, "degree") for c in ("delta", "delta_s", "delta_2")}
+    parameters present, delta_s <= delta_2, and each set id once (case-insensitively).
+    Pouliquen-Forterre sets: delta_1 <= delta_2, delta_3 (if given) >= delta_1, a positive
+    length scale and 0 < beta <= :data:`MAX_BETA` if given (empty: L = 2.5 beta d / I0 for
+    the run's grain diameter d, beta = 0.136, delta_3 = delta_1)."""
+    angles = ("delta", "delta_s", "delta_2", "delta_1", "delta_3")
+    vals = {c: mags(c, "degree") for c in angles}
     vals["i0"] = mags("i0", "dimensionless")
-    for c in ("delta", "delta_s", "delta_2"):
+    vals["length_scale"] = mags("length_scale", "mm")
+    vals["beta"] = mags("beta", "dimensionless")
+    for i, v in enumerate(vals["length_scale"]):
+        if not math.isnan(v) and not (0.0 < v <= 1e6):
+            p(i, "length_scale", f"the length scale must be positive and at most 1000 m, got "
+                                 f"{v:g} mm")
+    for i, v in enumerate(vals["beta"]):
+        if not math.isnan(v) and not 0.0 < v <= MAX_BETA:
+            p(i, "beta", f"beta must lie in (0, {MAX_BETA:g}], got {v:g}")
+    for c in angles:
         for i, v in enumerate(vals[c]):
             if not math.isnan(v) and not 0.0 < v < 90.0:
                 p(i, c, f"a friction angle must lie in (0, 90) degrees, got {v:g} degree")
@@ -85,6 +101,13 @@ def _check_friction_sets(mags, texts, rows, p) -> None:
         if fm == "mu_i" and vals["delta_s"][i] > vals["delta_2"][i]:
             p(i, "delta_s", f"delta_s ({vals['delta_s'][i]:g} degree) must not exceed "
                             f"delta_2 ({vals['delta_2'][i]:g} degree)")
+        if fm == "pouliquen_forterre":
+            if vals["delta_1"][i] > vals["delta_2"][i]:
+                p(i, "delta_1", f"delta_1 ({vals['delta_1'][i]:g} degree) must not exceed "
+                                f"delta_2 ({vals['delta_2'][i]:g} degree)")
+            if vals["delta_3"][i] < vals["delta_1"][i]:
+                p(i, "delta_3", f"delta_3 ({vals['delta_3'][i]:g} degree) must not be below "
+                                f"delta_1 ({vals['delta_1'][i]:g} degree)")
     seen: dict[str, int] = {}
     for i, sid in enumerate(texts("set_id")):
         key = str(sid).casefold()

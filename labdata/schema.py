@@ -43,7 +43,7 @@ WINDOWS_RESERVED = frozenset({"con", "prn", "aux", "nul"}
 H0_SOURCES = ("measured", "stated_aspect_ratio", "mass_volume")
 DEFAULT_H0_SOURCE = "mass_volume"
 
-FRICTION_MODELS = ("coulomb", "mu_i")
+FRICTION_MODELS = ("coulomb", "mu_i", "pouliquen_forterre")
 
 #: Vocabulary of the claims table.
 CLAIM_COMPARISONS = ("model_vs_lab", "model_sensitivity")
@@ -273,9 +273,11 @@ KINDS: dict[str, TableKind] = {
         TableKind(
             "friction_sets",
             ("set_id", "friction_model"),
-            ("delta", "delta_s", "delta_2", "i0", "source", "notes"),
-            frozenset({"delta", "delta_s", "delta_2", "i0"}),
-            "friction parameter sets (Table II)",
+            ("delta", "delta_s", "delta_2", "i0", "delta_1", "delta_3", "length_scale", "beta",
+             "source", "notes"),
+            frozenset({"delta", "delta_s", "delta_2", "i0", "delta_1", "delta_3",
+                       "length_scale", "beta"}),
+            "friction parameter sets (Table II, and Pouliquen-Forterre sets)",
         ),
         TableKind(
             "claims",

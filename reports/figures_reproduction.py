@@ -1,4 +1,5 @@
-"""Figures of the reproduction tier: the paper's Figs. 9, 10, 14, 15 and 17 from the model.
+"""Figures of the reproduction tier: the paper's Figs. 9, 10, 14, 15 and 17 from the model,
+and the one-grain runout against cell size under mu(I) and Pouliquen-Forterre.
 
 Every plot function takes the numbers to draw and an ``ax=`` and returns the axes, as in
 :mod:`reports.figures`; nothing here simulates or computes a metric (the reproduction
@@ -160,8 +161,35 @@ def reproduction_drafts(result) -> list[tuple]:
         draw("Fig. 15: centre-line profiles, M = 1.5 kg, theta = 15 deg: mu(I) delta_s = 22, "
              "24 (delta_2 = 30) against Coulomb delta = 28, 30, 32",
              lambda ax: profile_curves(c15, ax=ax))
+    ro = fits.get("runout") or {}
+    if ro:
+        draw("One-grain x_d against cell size, M = 0.5 kg, theta = 10 deg, order 2: mu(I) "
+             "24/30 and Pouliquen-Forterre with the same angles and a length scale "
+             "(L = 2.5 beta d / I0); converged would be a flat line",
+             lambda ax: runout_ladder(ro, ax=ax))
     return out
 
 
-__all__ = ["profile_curves", "normalised_fronts", "yx_collapse", "reproduction_figures",
-           "reproduction_drafts"]
+def runout_ladder(series, *, ax=None, title="One-grain runout against cell size"):
+    """x_d against cell size, one line per law.
+
+    Parameters
+    ----------
+    series : dict of str to dict
+        Law -> ``{"dx": [m], "x_d": [m]}``.
+    """
+    ax = axes_or_new(ax)
+    for law, s in series.items():
+        ax.plot(np.asarray(s["dx"]) * 1e3, np.asarray(s["x_d"]) * 100, "o-", label=law)
+    ax.set_xscale("log", base=2)
+    ax.invert_xaxis()
+    ax.set_xlabel("dx [mm]")
+    ax.set_ylabel("one-grain x_d [cm]")
+    ax.set_title(title)
+    if series:
+        ax.legend(loc="lower right")
+    return ax
+
+
+__all__ = ["profile_curves", "normalised_fronts", "yx_collapse", "runout_ladder",
+           "reproduction_figures", "reproduction_drafts"]

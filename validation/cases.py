@@ -20,7 +20,8 @@ import re
 from dataclasses import dataclass, field
 
 from slumplab.model import paper
-from slumplab.model import (Coulomb, MuI, Outputs, Scene, no_arrest_reason, paper_scene,
+from slumplab.model import (Coulomb, MuI, Outputs, PouliquenForterre, Scene, no_arrest_reason,
+                            paper_scene,
                             warn_if_no_arrest)
 
 from .units import (ReleaseSI, UnitInputError, friction_rows_si,
@@ -44,6 +45,8 @@ ORDERS = (1, 2)
 
 #: Default I0 of the mu(I) law (Sec. IV, GDR MiDi) [-].
 DEFAULT_I0 = paper.I0
+#: Pouliquen-Forterre beta of a set that states none [-] (Pouliquen 1999).
+DEFAULT_BETA = 0.136
 
 SELECTIONS = ("default", "full")
 
@@ -119,13 +122,21 @@ class ParamSet:
     set_id : str
         ``coulomb-d30``, ``mu_i-ds22-d230`` (Table II) or ``bestfit-th15`` (Fig. 16).
     friction_model : str
-        ``coulomb`` or ``mu_i``.
+        ``coulomb``, ``mu_i`` or ``pouliquen_forterre``.
     delta, delta_s, delta_2 : float
-        Friction angles [rad] (NaN where the model does not use them).
+        Friction angles [rad] (NaN where the model does not use them; ``delta_2`` is also
+        the Pouliquen-Forterre thin-layer angle).
     i0 : float
         mu(I) constant I0 [-] (NaN for Coulomb).
     origin : str
         ``table_ii``, ``best_fit`` or ``calibrated`` (a saved set, :func:`saved_param_sets`).
+    delta_1, delta_3 : float
+        Pouliquen-Forterre angles [rad] (``delta_3`` NaN: ``delta_1``, no hysteresis).
+    length_scale : float
+        Pouliquen-Forterre L [m]; NaN: ``2.5 beta d / I0`` for the run's grain diameter d
+        (the flowing branch is then the mu(I) law).
+    beta : float
+        Pouliquen-Forterre beta [-] (NaN: 0.136).
     """
 
     set_id: str
@@ -135,14 +146,27 @@ class ParamSet:
     delta_2: float = math.nan
     i0: float = math.nan
     origin: str = "table_ii"
+    delta_1: float = math.nan
+    delta_3: float = math.nan
+    length_scale: float = math.nan
+    beta: float = math.nan
 
-    def friction(self):
-        """The solver friction law (:class:`model.Coulomb` or :class:`model.MuI`)."""
+    def friction(self, grain_diameter: float = paper.GRAIN_DIAMETER):
+        """The solver friction law (:class:`model.Coulomb`, :class:`model.MuI` or
+        :class:`model.PouliquenForterre`; ``grain_diameter`` [m] sets the last one's default
+        length scale)."""
         if self.friction_model == "coulomb":
             return Coulomb(self.delta)
         if self.friction_model == "mu_i":
             i0 = DEFAULT_I0 if math.isnan(self.i0) else self.i0
             return MuI(self.delta_s, self.delta_2, i0)
+        if self.friction_model == "pouliquen_forterre":
+            beta = DEFAULT_BETA if math.isnan(self.beta) else self.beta
+            i0 = DEFAULT_I0 if math.isnan(self.i0) else self.i0
+            length = (2.5 * beta * grain_diameter / i0 if math.isnan(self.length_scale)
+                      else self.length_scale)
+            return PouliquenForterre(self.delta_1, self.delta_2, length, beta=beta,
+                                     delta_3=None if math.isnan(self.delta_3) else self.delta_3)
         raise ValueError(f"unknown friction model {self.friction_model!r}")
 
     @property
@@ -150,6 +174,14 @@ class ParamSet:
         """The parameters in degrees, e.g. ``delta=30`` or ``delta_s=22; delta_2=30; I0=0.3``."""
         if self.friction_model == "coulomb":
             return f"delta={math.degrees(self.delta):g}"
+        if self.friction_model == "pouliquen_forterre":
+            out = (f"delta_1={math.degrees(self.delta_1):g}; "
+                   f"delta_2={math.degrees(self.delta_2):g}")
+            if not math.isnan(self.delta_3):
+                out += f"; delta_3={math.degrees(self.delta_3):g}"
+            out += ("; L=2.5 beta d/I0" if math.isnan(self.length_scale)
+                    else f"; L={self.length_scale * 1e3:g} mm")
+            return out + f"; beta={DEFAULT_BETA if math.isnan(self.beta) else self.beta:g}"
         i0 = DEFAULT_I0 if math.isnan(self.i0) else self.i0
         return (f"delta_s={math.degrees(self.delta_s):g}; "
                 f"delta_2={math.degrees(self.delta_2):g}; I0={i0:g}")
@@ -159,12 +191,21 @@ class ParamSet:
         """Short label for figures: ``C 30`` or ``muI 22/30``."""
         if self.friction_model == "coulomb":
             return f"C {math.degrees(self.delta):g}"
+        if self.friction_model == "pouliquen_forterre":
+            return f"PF {math.degrees(self.delta_1):g}/{math.degrees(self.delta_2):g}"
         return f"muI {math.degrees(self.delta_s):g}/{math.degrees(self.delta_2):g}"
 
     @property
     def mu_static(self) -> float:
         """Friction coefficient at rest [-]."""
+        if self.friction_model == "pouliquen_forterre":
+            return math.tan(self.delta_1 if math.isnan(self.delta_3) else self.delta_3)
         return math.tan(self.delta if self.friction_model == "coulomb" else self.delta_s)
+
+
+def _pf_fields(r: dict) -> dict:
+    """The Pouliquen-Forterre fields of a friction-set row (SI floats)."""
+    return {k: r.get(k, math.nan) for k in ("delta_1", "delta_3", "length_scale", "beta")}
 
 
 def table_ii_sets(store) -> list[ParamSet]:
@@ -173,7 +214,7 @@ def table_ii_sets(store) -> list[ParamSet]:
     for r in friction_rows_si(store.friction_sets()):
         out.append(ParamSet(r["set_id"], r["friction_model"], r.get("delta", math.nan),
                             r.get("delta_s", math.nan), r.get("delta_2", math.nan),
-                            r.get("i0", math.nan), "table_ii"))
+                            r.get("i0", math.nan), "table_ii", **_pf_fields(r)))
     return out
 
 
@@ -206,7 +247,7 @@ def param_sets_of(saved) -> list[ParamSet]:
     """The :class:`ParamSet` of each law of a :class:`labdata.paramsets.SavedSet`."""
     return [ParamSet(r["set_id"], r["friction_model"], r.get("delta", math.nan),
                      r.get("delta_s", math.nan), r.get("delta_2", math.nan),
-                     r.get("i0", math.nan), "calibrated")
+                     r.get("i0", math.nan), "calibrated", **_pf_fields(r))
             for r in friction_rows_si(saved.frame)]
 
 
@@ -263,7 +304,7 @@ class Case:
         """
         nx, ny = self.resolution.grid
         rel = self.release
-        return paper_scene(rel.h0, rel.slope, self.params.friction(), r0=rel.r0,
+        return paper_scene(rel.h0, rel.slope, self.params.friction(rel.grain_diameter), r0=rel.r0,
                            grain_diameter=rel.grain_diameter, dx=self.resolution.dx,
                            nx=nx, ny=ny, order=self.resolution.order,
                            outputs=Outputs(front=self.wants_front))

@@ -34,6 +34,7 @@ METRICS: dict[str, dict[str, str | None]] = {
         "runout_rises_with_gamma": None, "xd_range_delta2": None, "hinf_range_delta2": None,
         "front_collapse_rms": None, "front_no_initial_acceleration": None,
         "front_steeper_mui": None, "hinf_laws_differ": None,
+        "runout_one_grain_change_mui": None, "runout_one_grain_change_pf": None,
     },
     "validation": {
         "x_d": "length", "h_inf": "length", "aspect_ratio": None, "perimeter_iou": None,

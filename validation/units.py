@@ -360,17 +360,21 @@ def _text(row, name: str) -> str:
 def friction_rows_si(frame: pd.DataFrame) -> list[dict]:
     """Rows of a friction-set (Table II) or best-fit table as dicts of SI floats.
 
-    Angles (``delta``, ``delta_s``, ``delta_2``, ``slope``) in [rad], ``mass`` in [kg],
-    ``i0`` [-]; NaN where the table leaves a cell empty; text columns as strings.
+    Angles (``delta``, ``delta_s``, ``delta_2``, ``delta_1``, ``delta_3``, ``slope``) in
+    [rad], ``mass`` in [kg], ``i0`` and ``beta`` [-], ``length_scale`` [m]; NaN where the table leaves a cell empty; text columns as strings.
     """
     out = []
     for i in range(len(frame)):
         row = frame.iloc[i]
         rec = {c: _text(row, c) for c in ("set_id", "friction_model", "figure", "quote",
                                            "source", "notes", "dataset") if c in frame}
-        for c in ("delta", "delta_s", "delta_2", "slope"):
+        for c in ("delta", "delta_s", "delta_2", "delta_1", "delta_3", "slope"):
             if c in frame:
                 rec[c] = _cell(row, c, "rad")
+        if "length_scale" in frame:
+            rec["length_scale"] = _cell(row, "length_scale", "m")
+        if "beta" in frame:
+            rec["beta"] = _cell(row, "beta", "dimensionless")
         if "i0" in frame:
             rec["i0"] = _cell(row, "i0", "dimensionless")
         if "mass" in frame:

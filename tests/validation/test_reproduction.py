@@ -13,14 +13,15 @@ from slumplab.validation.cases import parse_resolution
 from slumplab.validation.harness import run_harness
 from slumplab.validation.tiers.reproduction import reproduction_jobs
 
-FIGURES = ("fig9", "fig10", "fig13", "fig14", "fig15", "fig17")
+FIGURES = ("fig9", "fig10", "fig13", "fig14", "fig15", "fig17", "runout")
 
 
 def test_jobs_cover_every_figure_once_each():
     jobs = reproduction_jobs(parse_resolution("quick"))
     ids = [j for j, _, _ in jobs]
     assert len(ids) == len(set(ids))
-    keys = {(s.slope, s.friction, s.gamma, s.releases[0].height) for _, s, _ in jobs}
+    keys = {(s.slope, s.friction, s.gamma, s.releases[0].height, s.dx, s.order)
+            for _, s, _ in jobs}
     assert len(keys) == len(jobs)                       # no scene listed twice
     figs = {f for _, _, info in jobs for f in info["figures"]}
     assert figs == set(FIGURES)
@@ -57,3 +58,32 @@ def test_reproduction_tier_has_every_check_and_no_not_yet(tmp_path):
     assert claims["IVB-14"]["verdict"] in ("pass", "fail")
     assert claims["IVB-17"]["model_side_verdict"] in ("pass", "fail")
     assert claims["IVB-17"]["verdict"] == "not measured"
+
+
+def test_the_runout_check_runs_both_laws_on_three_coarse_second_order_grids():
+    res = parse_resolution("standard")
+    jobs = [(j, s, i) for j, s, i in reproduction_jobs(res) if "runout" in i["figures"]]
+    assert sorted({i["model"] for _, _, i in jobs}) == ["mu_i", "pouliquen_forterre"]
+    for model in ("mu_i", "pouliquen_forterre"):
+        dxs = sorted(s.dx for _, s, i in jobs if i["model"] == model)
+        assert dxs == pytest.approx([res.dx, 2 * res.dx, 4 * res.dx])
+    assert all(s.order == 2 for _, s, _ in jobs)
+    pf = next(s.friction for _, s, i in jobs if i["model"] == "pouliquen_forterre")
+    mui = next(s.friction for _, s, i in jobs if i["model"] == "mu_i")
+    assert (pf.delta_1, pf.delta_2) == (mui.delta_s, mui.delta_2)
+    assert pf.L == pytest.approx(2.5 * 0.136 * paper.GRAIN_DIAMETER / paper.I0, rel=1e-12)
+
+
+def test_the_runout_check_reports_the_last_change_as_it_comes_out():
+    from slumplab.validation.tiers.reproduction_checks import runout_convergence
+
+    pts = [{"figures": ["runout"], "model": m, "dx": dx, "x_d": x}
+           for m, xs in (("mu_i", (0.18, 0.19, 0.20)), ("pouliquen_forterre", (0.18, 0.185, 0.186)))
+           for dx, x in zip((0.02, 0.01, 0.005), xs)]
+    rows, fits = [], {}
+    runout_convergence(pts, lambda metric, case, pred, ref, reason, **kw:
+                       rows.append((metric, pred)), fits)
+    got = dict(rows)
+    assert got["runout_one_grain_change_mui"] == pytest.approx(0.01 / 0.20)
+    assert got["runout_one_grain_change_pf"] == pytest.approx(0.001 / 0.186)
+    assert fits["runout"]["mu_i"]["dx"] == [0.02, 0.01, 0.005]

@@ -17,6 +17,12 @@ Maeno et al. (2013), Secs. IV-V, checked on the model alone:
 * Fig. 17 (Sec. V): y_inf/x_inf of Coulomb runs over several delta, theta and M collapses
   on one curve of eps/lambda; Figs. 18-19: the scalings of h_inf/h0 and y_inf/x_inf.
 
+Beside the paper's findings, one of the suite's own (:mod:`validation.studies.runout`):
+whether the one-grain runout of M = 0.5 kg at 10 deg converges under mu(I) 24/30 and under
+the Pouliquen-Forterre law with the same angles and a length scale.  Its runs are second
+order on three coarse grids, 4, 2 and 1 times the tier's cell size (:data:`RUNOUT_FACTORS`),
+so the check adds little to a default ``validate``; the study itself runs the finer ladders.
+
 The tier keeps the paper's scheme (first-order Godunov at the chosen cell size) and the
 paper's reading of a runout: where its depth profiles (Figs. 9, 10, 15) reach zero, i.e.
 the one-grain contour (:data:`EDGE_GRAINS`), not the 1 mm contour the validation tier
@@ -36,7 +42,8 @@ import math
 import numpy as np
 
 from slumplab.model import paper
-from slumplab.model import Coulomb, MuI, Outputs, Scene, cylinder_height, paper_scene
+from slumplab.model import (Coulomb, MuI, Outputs, PouliquenForterre, Scene, cylinder_height,
+                            paper_scene)
 
 from slumplab.validation.tiers import reproduction_checks as checks
 from slumplab.validation.metrics import field_metrics
@@ -67,6 +74,14 @@ FIG14_SLOPE, FIG14_MASSES = 15.0, (0.5, 1.0, 1.5, 2.0, 2.5)
 #: Fig. 15: M = 1.5 kg, theta = 15 deg; mu(I) delta_s = 22, 24 (delta_2 = 30) against
 #: Coulomb delta = 28, 30, 32 (the legend of Fig. 8).
 FIG15_MASS, FIG15_SLOPE, FIG15_DS, FIG15_DELTAS = 1.5, 15.0, (22.0, 24.0), (28.0, 30.0, 32.0)
+
+#: The runout-convergence check: M = 0.5 kg at 10 deg, mu(I) delta_s / delta_2 [deg], at
+#: order 2 on cells of these multiples of the tier's cell size, coarse to fine.
+RUNOUT_MASS, RUNOUT_SLOPE, RUNOUT_MUI = 0.5, 10.0, (24.0, 30.0)
+RUNOUT_FACTORS = (4, 2, 1)
+RUNOUT_ORDER = 2
+#: The Pouliquen-Forterre beta of the check [-] (Pouliquen 1999); L = 2.5 beta d / I0.
+RUNOUT_BETA = 0.136
 
 #: Samples kept of each normalised front series for the report [-].
 FRONT_SAMPLES = 60
@@ -145,7 +160,38 @@ def reproduction_jobs(resolution) -> list[tuple[str, Scene, dict]]:
         add("fig15", _law(ds, 30.0), FIG15_SLOPE, FIG15_MASS)
     for d in FIG15_DELTAS:
         add("fig15", _law(d), FIG15_SLOPE, FIG15_MASS)
-    return [(jid, scene, info) for jid, (scene, info) in jobs.items()]
+    out = [(jid, scene, info) for jid, (scene, info) in jobs.items()]
+    return out + runout_jobs(resolution)
+
+
+def runout_laws():
+    """The runout check's laws: ``{"mu_i": MuI, "pouliquen_forterre": PouliquenForterre}``,
+    the second with the first's angles and ``L = 2.5 beta d / I0`` (its flowing branch is
+    the first law)."""
+    ds, d2 = (_D(a) for a in RUNOUT_MUI)
+    length = 2.5 * RUNOUT_BETA * paper.GRAIN_DIAMETER / paper.I0
+    return {"mu_i": MuI(ds, d2, paper.I0),
+            "pouliquen_forterre": PouliquenForterre(ds, d2, length, beta=RUNOUT_BETA)}
+
+
+def runout_jobs(resolution) -> list[tuple[str, Scene, dict]]:
+    """The runout-convergence check's runs: each law of :func:`runout_laws` at cells of
+    :data:`RUNOUT_FACTORS` times the tier's cell size, order :data:`RUNOUT_ORDER`."""
+    h0 = cylinder_height(RUNOUT_MASS, paper.BULK_DENSITY, paper.R0)
+    out = []
+    for model, law in runout_laws().items():
+        for f in RUNOUT_FACTORS:
+            dx = f * resolution.dx
+            scene = paper_scene(h0, _D(RUNOUT_SLOPE), law, r0=paper.R0, dx=dx,
+                                nx=max(3, round(1.0 / dx)), ny=max(1, round(0.6 / dx)),
+                                order=RUNOUT_ORDER)
+            info = {"model": model, "delta": math.nan, "delta_s": RUNOUT_MUI[0],
+                    "delta_2": RUNOUT_MUI[1], "theta": _D(RUNOUT_SLOPE), "mass": RUNOUT_MASS,
+                    "h0": h0, "r0": paper.R0, "gamma": 1.0, "mu": math.tan(_D(RUNOUT_MUI[0])),
+                    "dx": dx, "order": RUNOUT_ORDER, "figures": ["runout"]}
+            out.append((f"repro-runout-{model}-th{RUNOUT_SLOPE:02g}-M{RUNOUT_MASS:g}"
+                        f"-dx{dx * 1e3:g}mm-o{RUNOUT_ORDER}", scene, info))
+    return out
 
 
 def normalised_front(front, r0: float, arrival: float = 0.99):
@@ -227,4 +273,5 @@ def reproduction_rows(points: list[dict], tol, make_row) -> tuple[list, dict]:
     return rows, fits
 
 
-__all__ = ["reproduction_jobs", "reproduction_points", "reproduction_rows", "normalised_front"]
+__all__ = ["reproduction_jobs", "reproduction_points", "reproduction_rows", "normalised_front",
+           "runout_jobs", "runout_laws"]

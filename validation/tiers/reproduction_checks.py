@@ -299,8 +299,34 @@ def front_shape(points, row, fits) -> None:
         friction="mu_i vs coulomb", params=par)
 
 
+# --------------------------------------------------------------------------- runout
+def runout_convergence(points, row, fits) -> None:
+    """The suite's own finding (:mod:`validation.studies.runout`): does the one-grain x_d of
+    M = 0.5 kg at 10 deg converge under mu(I) 24/30, and under the Pouliquen-Forterre law
+    with the same angles and a length scale?  Each row is the last change of x_d, between
+    the two finest grids of the check, relative to the finest, as it comes out."""
+    P = _sel(points, "runout")
+    series = {}
+    for p in sorted(P, key=lambda p: -p["dx"]):
+        series.setdefault(p["model"], []).append(p)
+    fits["runout"] = {m: {"dx": [p["dx"] for p in ps], "x_d": [p["x_d"] for p in ps]}
+                      for m, ps in series.items()}
+    for model, metric in (("mu_i", "runout_one_grain_change_mui"),
+                          ("pouliquen_forterre", "runout_one_grain_change_pf")):
+        ps = series.get(model, [])
+        if len(ps) >= 2 and ps[-1]["x_d"] > 0:
+            change = abs(ps[-1]["x_d"] - ps[-2]["x_d"]) / ps[-1]["x_d"]
+        else:
+            change = _NAN
+        detail = ", ".join(f"{p['x_d'] * 100:.2f} cm at {p['dx'] * 1e3:g} mm" for p in ps)
+        row(metric, "runout", change, 0.0,
+            f"one-grain x_d, order 2, coarse to fine: {detail}; |last change| / finest",
+            friction=model, params="delta_s=24; delta_2=30; theta=10; M=0.5 kg")
+
+
 #: Every check, in report order.
-CHECKS = (trends, collapse, scalings, shape_factors, delta2, fronts, front_shape)
+CHECKS = (trends, collapse, scalings, shape_factors, delta2, fronts, front_shape,
+          runout_convergence)
 
 __all__ = ["CHECKS", "collapse_curve", "trends", "collapse", "scalings", "shape_factors",
-           "delta2", "fronts", "front_shape"]
+           "delta2", "fronts", "front_shape", "runout_convergence"]

@@ -33,7 +33,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable, Iterable
 
-from slumplab.model import Coulomb, MuI, Outputs, paper_scene
+from slumplab.model import Coulomb, MuI, Outputs, PouliquenForterre, paper_scene
 
 
 @dataclass(frozen=True)
@@ -223,7 +223,8 @@ def case_base(case) -> BaseCase:
     """The inputs of a validation :class:`~validation.cases.Case` and its scene builder.
 
     Values: ``mass`` [kg], ``r0`` [m], ``bulk_density`` [kg m^-3], ``slope`` [rad],
-    ``grain_diameter`` [m], ``delta`` / ``delta_s`` / ``delta_2`` [rad], ``i0`` [-],
+    ``grain_diameter`` [m], ``delta`` / ``delta_s`` / ``delta_2`` / ``delta_1`` [rad] (a
+    Pouliquen-Forterre set's L, beta and delta_3 stay fixed), ``i0`` [-],
     ``h0_choice`` [-] and the fixed ``aspect`` [-], ``h0_measured`` [m].
     """
     rel, ps = case.release, case.params
@@ -231,8 +232,12 @@ def case_base(case) -> BaseCase:
               "slope": rel.slope, "grain_diameter": rel.grain_diameter,
               "aspect": getattr(rel, "stated_aspect", math.nan),
               "h0_measured": getattr(rel, "h0_measured", math.nan), "h0_choice": 0.0}
+    fixed_pf = None
     if ps.friction_model == "coulomb":
         values["delta"] = ps.delta
+    elif ps.friction_model == "pouliquen_forterre":
+        fixed_pf = ps.friction(rel.grain_diameter)  # L, beta and delta_3 stay fixed
+        values.update(delta_1=ps.delta_1, delta_2=ps.delta_2)
     else:
         values.update(delta_s=ps.delta_s, delta_2=ps.delta_2, i0=ps.friction().I0)
     nx, ny = case.resolution.grid
@@ -244,13 +249,23 @@ def case_base(case) -> BaseCase:
         used, alt = release_heights(v, src)
         h0 = used if v["h0_choice"] == 0 or not math.isfinite(alt) else \
             used + v["h0_choice"] * (alt - used)
-        fr = Coulomb(v["delta"]) if "delta" in v else MuI(v["delta_s"], v["delta_2"], v["i0"])
+        if "delta" in v:
+            fr = Coulomb(v["delta"])
+        elif fixed_pf is not None:
+            fr = PouliquenForterre(v["delta_1"], v["delta_2"], fixed_pf.L, beta=fixed_pf.beta,
+                                   delta_3=(None if math.isnan(ps.delta_3)
+                                            else max(ps.delta_3, v["delta_1"])),
+                                   gamma=fixed_pf.gamma)
+        else:
+            fr = MuI(v["delta_s"], v["delta_2"], v["i0"])
         return paper_scene(h0, v["slope"], fr, r0=v["r0"], grain_diameter=v["grain_diameter"],
                            dx=dx, nx=nx, ny=ny, outputs=outputs)
 
     lower, upper = {"slope": 0.0}, {}
     if "delta_s" in values:     # the solver refuses delta_s > delta_2
         lower["delta_2"], upper["delta_s"] = values["delta_s"], values["delta_2"]
+    if "delta_1" in values:     # ... and delta_1 > delta_2
+        lower["delta_2"], upper["delta_1"] = values["delta_1"], values["delta_2"]
     return BaseCase(values, build, lower=lower, upper=upper)
 
 
