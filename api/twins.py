@@ -40,7 +40,8 @@ import numpy as np
 import tomli_w
 
 from slumplab.model import paper
-from slumplab.model import Coulomb, MuI, Outputs, cylinder_height, paper_scene
+from slumplab.model import (Coulomb, MuI, Outputs, PouliquenForterre, cylinder_height,
+                            paper_scene)
 from slumplab.validation.cache import RunCache
 from slumplab.validation.calibration.fit import single_threaded
 from slumplab.validation.harness import run_scenes
@@ -67,9 +68,11 @@ class Twin:
     ----------
     exp_id : str
         Experiment id (``synthetic-twin-...`` by convention).
-    friction : {"coulomb", "mu_i"}
+    friction : {"coulomb", "mu_i", "pouliquen_forterre"}
     delta, delta_s, delta_2 : float
-        Friction angles [degree] (``delta`` for Coulomb, ``delta_s``/``delta_2`` for mu(I)).
+        Friction angles [degree] (``delta`` for Coulomb, ``delta_s``/``delta_2`` for mu(I);
+        ``delta_s`` is delta_1 for Pouliquen-Forterre, whose beta is 0.136 and L = 2.5 beta
+        d / I0).
     i0 : float
         mu(I) constant I0 [-].
     slope : float
@@ -126,11 +129,19 @@ class Twin:
             return Coulomb(math.radians(self.delta))
         if self.friction == "mu_i":
             return MuI(math.radians(self.delta_s), math.radians(self.delta_2), self.i0)
-        raise TwinError(f"friction must be 'coulomb' or 'mu_i', got {self.friction!r}")
+        if self.friction == "pouliquen_forterre":
+            beta = 0.136
+            return PouliquenForterre(math.radians(self.delta_s), math.radians(self.delta_2),
+                                     2.5 * beta * paper.GRAIN_DIAMETER / self.i0, beta=beta)
+        raise TwinError(f"friction must be 'coulomb', 'mu_i' or 'pouliquen_forterre', got "
+                        f"{self.friction!r}")
 
     def params_text(self) -> str:
         if self.friction == "coulomb":
             return f"Coulomb delta = {self.delta:g} deg"
+        if self.friction == "pouliquen_forterre":
+            return (f"Pouliquen-Forterre delta_1 = {self.delta_s:g} deg, delta_2 = "
+                    f"{self.delta_2:g} deg, beta = 0.136, L = 2.5 beta d / I0")
         return f"mu(I) delta_s = {self.delta_s:g} deg, delta_2 = {self.delta_2:g} deg, I0 = {self.i0:g}"
 
     def scene(self):

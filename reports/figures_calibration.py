@@ -52,15 +52,18 @@ def objective_contour(law_result: dict, ax=None):
         except (ValueError, RuntimeError):   # degenerate triangulation: points only
             pass
     ax.plot(ev[:, 0], ev[:, 1], ".", color="w", ms=2)
-    sets = [r["set_id"] for r in law_result["table2"]]
-    g = np.array([[float(s.split("-ds")[1].split("-d2")[0]), float(s.split("-d2")[1])]
-                  for s in sets])
+    g = np.array([r["theta"][:2] if "theta" in r else
+                  [float(r["set_id"].split("-ds")[1].split("-d2")[0]),
+                   float(r["set_id"].split("-d2")[1])] for r in law_result["table2"]],
+                 float).reshape(-1, 2)
     ax.plot(g[:, 0], g[:, 1], "s", mfc="none", color="tab:orange", label="Table II")
     p = law_result["parameters"]
-    ax.plot([p["delta_s"]], [p["delta_2"]], "*", color="tab:red", ms=12, label="fit")
-    ax.set_xlabel("delta_s [deg]")
+    lower = "delta_1" if "delta_1" in p else "delta_s"
+    law = "Pouliquen-Forterre" if lower == "delta_1" else "mu(I)"
+    ax.plot([p[lower]], [p["delta_2"]], "*", color="tab:red", ms=12, label="fit")
+    ax.set_xlabel(f"{lower} [deg]")
     ax.set_ylabel("delta_2 [deg]")
-    ax.set_title("mu(I): objective over (delta_s, delta_2)" + (
+    ax.set_title(f"{law}: objective over ({lower}, delta_2)" + (
         ", lowest over the I0 evaluated" if "i0" in p else ""))
     ax.legend()
     return ax
@@ -97,12 +100,17 @@ def profile_plot(law_result: dict, name: str, ax=None):
     return ax
 
 
+def law_plot_names(law: str) -> str:
+    """The two fitted angles of a two-angle law, as a figure caption names them."""
+    return "delta_1, delta_2" if law == "pouliquen_forterre" else "delta_s, delta_2"
+
+
 def law_plots(law: str, law_result: dict) -> list:
     """``(file name, caption, draw(law_result, ax))`` of every figure of one law's fit."""
     plots = [(f"{law}-objective.png",
               "objective along delta (Table II sets, evaluations, fit, 95 % interval)"
               if law == "coulomb" else
-              "objective over (delta_s, delta_2) with the Table II grid and the fit",
+              f"objective over ({law_plot_names(law)}) with the Table II grid and the fit",
               objective_along_delta if law == "coulomb" else objective_contour),
              (f"{law}-residuals.png", "normalised residuals at the fit", residual_plot)]
     plots += [(f"{law}-profile-{n}.png", f"profile likelihood of {n}",
@@ -113,7 +121,7 @@ def law_plots(law: str, law_result: dict) -> list:
 def render(result: dict):
     """Draw every figure of a result: yields ``(law, file name, caption, figure)``."""
     with F.style():
-        for law in ("coulomb", "mu_i"):
+        for law in ("coulomb", "mu_i", "pouliquen_forterre"):
             r = result.get(law)
             if not r:
                 continue

@@ -27,7 +27,8 @@ from ..outdir import OutputFolderError, prepare_output, staged_folder
 from .options import (INTEGER, RESOLUTION_HELP, add_cache_options, add_order_option, cache_dir,
                       friction_choice, parse_number)
 
-FRICTION_CHOICES = {"coulomb": ("coulomb",), "mu_i": ("mu_i",), "both": ("coulomb", "mu_i")}
+FRICTION_CHOICES = {"coulomb": ("coulomb",), "mu_i": ("mu_i",),
+                    "pouliquen_forterre": ("pouliquen_forterre",), "both": ("coulomb", "mu_i")}
 
 
 def register(subparsers) -> None:
@@ -46,8 +47,10 @@ def register(subparsers) -> None:
                           "material=ballotini-100 or slope='10 deg'")
     p.add_argument("--friction", type=friction_choice, choices=tuple(FRICTION_CHOICES),
                    default="both",
-                   help="law(s) to fit: coulomb, mu_i ('mui' is accepted too) or both "
-                        "(default)")
+                   help="law(s) to fit: coulomb, mu_i ('mui' is accepted too), both "
+                        "(default), or pouliquen_forterre ('pf'; delta_1 and delta_2 fitted, "
+                        "beta 0.136 and L = 2.5 beta d / I0 fixed, the mu(I) Table II angles "
+                        "as its coarse stage)")
     add_order_option(p, 2, "the calibration runs")
     p.add_argument("--resolution", metavar="R", default="standard",
                    help=RESOLUTION_HELP + " (default standard); the reported fit is the one "
@@ -272,7 +275,7 @@ def summary_text(result: dict) -> str:
     lines = [f"calibrated on {', '.join(result['experiments'])} at "
              f"{res['name']} (dx = {res['dx_m'] * 1e3:g} mm, order {res.get('order', 1)}"
              + (f", refitted at {res['dx_m'] * 500:g} mm)" if res.get("two_grids") else ")")]
-    for law in ("coulomb", "mu_i"):
+    for law in ("coulomb", "mu_i", "pouliquen_forterre"):
         r = result.get(law)
         if not r:
             continue

@@ -81,7 +81,7 @@ def sample_posterior(obj, theta, se, bounds, s2: float = 1.0, *, walkers: int | 
     lo = np.array([bounds[n][0] for n in names], float)
     hi = np.array([bounds[n][1] for n in names], float)
     q = _quanta(names)
-    ordered = "delta_s" in names and "delta_2" in names
+    ordered = names[0] in ("delta_s", "delta_1") and "delta_2" in names
     n_eval = {"calls": 0}
 
     def inside(x):

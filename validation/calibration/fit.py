@@ -1,7 +1,9 @@
 """Friction calibration: each law's parameters fitted to an experiment's measurements.
 
-The fitted parameters are the Coulomb angle ``delta`` and the mu(I) angles ``delta_s`` and
-``delta_2`` (with I0 fixed at the paper's 0.3, Sec. II, unless it is freed: then ``i0`` [-]
+The fitted parameters are the Coulomb angle ``delta``, the mu(I) angles ``delta_s`` and
+``delta_2``, or the Pouliquen-Forterre angles ``delta_1`` and ``delta_2`` (beta = 0.136, L =
+2.5 beta d / I0 for each run's grain and delta_3 = delta_1 fixed; its coarse stage takes
+the mu(I) Table II angles as ``(delta_1, delta_2)``) (with I0 fixed at the paper's 0.3, Sec. II, unless it is freed: then ``i0`` [-]
 is fitted too, within :data:`I0_BOUNDS`), the angles in degrees.  The fit minimises
 
     chi^2(theta) = sum_i r_i(theta)^2,     r_i = (model_i(theta) - measured_i) / sigma_i
@@ -49,7 +51,11 @@ from slumplab.validation.calibration.data import (DEFAULT_SIGMA, CalibrationErro
     group_ids, load_targets)
 
 #: Parameters of each law, in the order of the parameter vector [degree].
-LAWS = {"coulomb": ("delta",), "mu_i": ("delta_s", "delta_2")}
+LAWS = {"coulomb": ("delta",), "mu_i": ("delta_s", "delta_2"),
+        "pouliquen_forterre": ("delta_1", "delta_2")}
+#: The laws fitted in two ordered angles (lower <= delta_2), and the lower angle's names.
+ORDERED_LAWS = ("mu_i", "pouliquen_forterre")
+LOWER_NAMES = ("delta_s", "delta_1")
 
 #: Parameters a fit may free beyond :data:`LAWS`, per law.
 FREEABLE = {"mu_i": ("i0",)}
@@ -156,10 +162,14 @@ def normalised(items) -> np.ndarray:
 
 # --------------------------------------------------------------------------- the objective
 def param_set(law: str, theta, i0: float = paper.I0) -> ParamSet:
-    """The :class:`ParamSet` of a parameter vector [degree] (a third mu(I) entry is I0 [-])."""
+    """The :class:`ParamSet` of a parameter vector [degree] (a third mu(I) entry is I0 [-];
+    a Pouliquen-Forterre set keeps beta, L and delta_3 at their defaults)."""
     t = [math.radians(float(v)) for v in theta[:2]]
     if law == "coulomb":
         return ParamSet(f"fit-coulomb-{theta[0]:.6g}", "coulomb", delta=t[0])
+    if law == "pouliquen_forterre":
+        return ParamSet(f"fit-pouliquen_forterre-{theta[0]:.6g}-{theta[1]:.6g}",
+                        "pouliquen_forterre", delta_1=t[0], delta_2=t[1])
     if len(theta) > 2:
         i0 = float(theta[2])
     return ParamSet(f"fit-mu_i-{theta[0]:.6g}-{theta[1]:.6g}-{i0:.6g}", "mu_i", delta_s=t[0],
@@ -372,7 +382,7 @@ def refine(obj: Objective, x0, bounds: dict):
         lo, hi = [bounds[names[0]][0]], [bounds[names[0]][1]]
         fun = obj.residuals
     else:
-        (slo, shi), (_, dhi) = bounds["delta_s"], bounds["delta_2"]
+        (slo, shi), (_, dhi) = bounds[names[0]], bounds["delta_2"]
         lo, hi = [slo, 0.0], [min(shi, dhi), dhi - slo]
         lo += [bounds[n][0] for n in names[2:]]
         hi += [bounds[n][1] for n in names[2:]]
@@ -383,7 +393,7 @@ def refine(obj: Objective, x0, bounds: dict):
             return obj.residuals(th)
     res = least_squares_fit(fun, _to_internal(obj.law, x0), lo, hi, step=fd_steps(names))
     theta = _to_natural(obj.law, res.x)
-    if obj.law == "mu_i":
+    if obj.law in ORDERED_LAWS:
         theta[1] = min(theta[1], bounds["delta_2"][1])
     return theta, res
 
@@ -398,6 +408,9 @@ def coarse_stage(obj: Objective, sets: list[ParamSet]) -> dict:
     for ps in sets:
         if obj.law == "coulomb":
             theta = [math.degrees(ps.delta)]
+        elif obj.law == "pouliquen_forterre":
+            lower = ps.delta_1 if ps.friction_model == "pouliquen_forterre" else ps.delta_s
+            theta = [math.degrees(lower), math.degrees(ps.delta_2)]
         else:
             theta = [math.degrees(ps.delta_s), math.degrees(ps.delta_2)]
             if "i0" in obj.names:

@@ -61,7 +61,11 @@ def fit_law(targets, law: str, resolution, cache: RunCache, sets, user_bounds=No
     slope = max(math.degrees(t.release.slope) for t in targets)
     bounds = physical_bounds(law, slope, user_bounds, free)
     obj = Objective(targets, law, resolution, cache, progress, free)
-    coarse = coarse_stage(obj, [ps for ps in sets if ps.friction_model == law])
+    own = [ps for ps in sets if ps.friction_model == law]
+    if law == "pouliquen_forterre" and not own:
+        # no set of the law in the store: the mu(I) Table II angles, as (delta_1, delta_2)
+        own = [ps for ps in sets if ps.friction_model == "mu_i"]
+    coarse = coarse_stage(obj, own)
     x0 = [min(max(v, bounds[n][0]), bounds[n][1]) for n, v in zip(obj.names, coarse["best_theta"])]
     theta, res = refine(obj, x0, bounds)
     chi2 = obj.chi2(theta)
@@ -100,6 +104,9 @@ def fit_law(targets, law: str, resolution, cache: RunCache, sets, user_bounds=No
                 f"{n} = {v:.3g}{u} sits at its {which} bound "
                 f"({lo if which == 'lower' else hi:g}{u}): the data push it beyond the range "
                 "the fit explores; the fit is not an interior optimum")
+    if law == "pouliquen_forterre" and theta[1] - theta[0] < 0.05:
+        fit.messages.append("delta_1 = delta_2 at the fit: the data show no depth or rate "
+                            "dependence (Pouliquen-Forterre reduces to Coulomb friction there)")
     if law == "mu_i" and theta[1] - theta[0] < 0.05:
         fit.messages.append("delta_s = delta_2 at the fit: the data show no rate dependence "
                             "(mu(I) reduces to Coulomb friction there)")
@@ -157,7 +164,10 @@ def law_json(fit: LawFit) -> dict:
     return {
         "parameters": {n_: float(v) for n_, v in zip(names, fit.theta)},
         "units": {n_: unit_of(n_) for n_ in names},
-        "fixed": {"i0": paper.I0} if fit.law == "mu_i" and "i0" not in names else {},
+        "fixed": ({"i0": paper.I0} if fit.law == "mu_i" and "i0" not in names else
+                  {"beta": 0.136, "length_scale": "2.5 beta d / I0 (d: each run's grain, "
+                   "I0 = 0.3)", "delta_3": "delta_1"}
+                  if fit.law == "pouliquen_forterre" else {}),
         "ci95": ci95, "ci95_kind": kinds,
         "standard_error": {n_: (float(v) if math.isfinite(v) else None)
                            for n_, v in zip(names, cv["se"])},
@@ -167,7 +177,8 @@ def law_json(fit: LawFit) -> dict:
         "residuals": fit.residuals,
         "table2_best": fit.coarse["best"],
         "table2_best_per_experiment": fit.coarse["best_per_experiment"],
-        "table2": [{"set_id": r["set_id"], "chi2": r["chi2"]} for r in fit.coarse["sets"]],
+        "table2": [{"set_id": r["set_id"], "chi2": r["chi2"], "theta": r["theta"]}
+                   for r in fit.coarse["sets"]],
         "correlation": corr, "identifiable": ident,
         "runs": fit.runs, "runs_computed": fit.computed, "wall_time_s": fit.wall_time_s,
         "converged": bool(fit.scipy_status > 0 and not at_bound and

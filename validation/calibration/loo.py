@@ -30,6 +30,9 @@ def fitted_param_set(law: str, law_result: dict, set_id: str) -> ParamSet:
     p = {k: math.radians(v) for k, v in law_result["parameters"].items() if k != "i0"}
     if law == "coulomb":
         return ParamSet(set_id, law, delta=p["delta"], origin="calibrated")
+    if law == "pouliquen_forterre":
+        return ParamSet(set_id, law, delta_1=p["delta_1"], delta_2=p["delta_2"],
+                        origin="calibrated")
     i0 = law_result["parameters"].get("i0", law_result.get("fixed", {}).get("i0", paper.I0))
     return ParamSet(set_id, law, delta_s=p["delta_s"], delta_2=p["delta_2"], i0=float(i0),
                     origin="calibrated")

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from slumplab.validation.calibration.fit import FD_STEP_DEG, Objective, fd_jacobian, fd_steps
+from slumplab.validation.calibration.fit import (FD_STEP_DEG, LOWER_NAMES, ORDERED_LAWS, Objective,
+                                                fd_jacobian, fd_steps)
 
 #: chi^2 quantile of 95 % with one degree of freedom.
 CHI2_95 = 3.841458820694124
@@ -39,10 +40,10 @@ def objective_noise(obj: Objective, theta, k: int = 0, half_width: float = 0.05,
     theta = np.asarray(theta, float)
     lo, hi = -math.inf, math.inf
     names = list(obj.names)
-    if obj.law == "mu_i" and names[k] == "delta_s":
+    if obj.law in ORDERED_LAWS and names[k] in LOWER_NAMES:
         hi = theta[names.index("delta_2")]
-    elif obj.law == "mu_i" and names[k] == "delta_2":
-        lo = theta[names.index("delta_s")]
+    elif obj.law in ORDERED_LAWS and names[k] == "delta_2":
+        lo = theta[0]
     centre = min(max(theta[k], lo + half_width), hi - half_width)
     xs = centre + np.linspace(-half_width, half_width, n)
     ys = []
@@ -70,7 +71,7 @@ def covariance(obj: Objective, theta, bounds) -> dict:
     chi2 = float(r @ r)
     s2 = max(1.0, chi2 / max(1, n - p))
     steps = fd_steps(obj.names)
-    if obj.law == "mu_i" and theta[1] - theta[0] < FD_STEP_DEG:
+    if obj.law in ORDERED_LAWS and theta[1] - theta[0] < FD_STEP_DEG:
         # delta_s = delta_2 on the boundary: difference along (delta_s, delta_2 - delta_s)
         tm = np.eye(p)
         tm[1, 0] = 1.0                   # natural = tm @ internal
@@ -117,9 +118,9 @@ def _profile(obj: Objective, k: int, value: float, bounds, start, jo):
     lo = np.array([bounds[names[j]][0] for j in others], float)
     hi = np.array([bounds[names[j]][1] for j in others], float)
     for a, j in enumerate(others):
-        if names[k] == "delta_s" and names[j] == "delta_2":
+        if names[k] in LOWER_NAMES and names[j] == "delta_2":
             lo[a] = max(lo[a], value)          # delta_2 >= delta_s
-        if names[k] == "delta_2" and names[j] == "delta_s":
+        if names[k] == "delta_2" and names[j] in LOWER_NAMES:
             hi[a] = min(hi[a], value)          # delta_s <= delta_2
     if np.any(lo > hi):
         return math.inf, None
@@ -127,7 +128,7 @@ def _profile(obj: Objective, k: int, value: float, bounds, start, jo):
 
     def project(x):
         x = np.minimum(np.maximum(x, lo), hi)
-        if "delta_s" in names and "delta_2" in names and k >= 2:
+        if names[0] in LOWER_NAMES and "delta_2" in names and k >= 2:
             a, b = others.index(0), others.index(1)
             if x[a] > x[b]:
                 x[a] = x[b] = 0.5 * (x[a] + x[b])

@@ -3,7 +3,8 @@
 :func:`save_fit` writes the fitted law(s) of a :func:`validation.calibration.driver.calibrate`
 result with :func:`labdata.paramsets.save_set` (atomically, under the store lock; a name is
 replaced only with ``force``, the old version kept in the store's history).  The set holds
-one ``friction_sets`` row per law (``<name>-coulomb``, ``<name>-mu_i``) and a provenance
+one ``friction_sets`` row per law (``<name>-coulomb``, ``<name>-mu_i``,
+``<name>-pouliquen_forterre``) and a provenance
 record: the experiments used, the resolution, the solver version, the date (UTC), and per
 law everything the calibration reported (parameters, 95 % intervals and their kind,
 standard errors, correlation, identifiability, objective, residuals, Table II winner,
@@ -40,7 +41,7 @@ def set_rows(result: dict, name: str) -> list[dict]:
     rows = []
     where = (f"slumplab calibrate --save {name}: fit to {', '.join(result['experiments'])} "
              f"at {result['resolution']['name']} (dx = {result['resolution']['dx_m'] * 1e3:g} mm)")
-    for law in ("coulomb", "mu_i"):
+    for law in ("coulomb", "mu_i", "pouliquen_forterre"):
         r = result.get(law)
         if not r:
             continue
@@ -56,7 +57,7 @@ def set_rows(result: dict, name: str) -> list[dict]:
 def provenance(result: dict, name: str, command: str | None = None) -> dict:
     """The provenance record saved beside the set (plain JSON)."""
     laws = {}
-    for law in ("coulomb", "mu_i"):
+    for law in ("coulomb", "mu_i", "pouliquen_forterre"):
         r = result.get(law)
         if r:
             laws[law] = {"set_id": f"{name}-{law}", **r}
