@@ -278,7 +278,8 @@ def default_edge_threshold(grain_diameter: float) -> float:
     100 um beads it is 10 grains, for the 400 um beads 2.5 grains: a layer a lab observer
     sees as deposit.  The thinner film beyond it is where the depth-averaged model, which
     lacks the static depth ``h_stop`` of a real granular layer, stops being a prediction
-    (docs/architecture.md, "The deposit edge").  Pass another threshold to
+    (docs/architecture.md, "The deposit edge"; the Pouliquen-Forterre law, which has one,
+    does not make the one-grain contour converge on the paper's slopes either).  Pass another threshold to
     :func:`field_metrics` to change it, and use :func:`edge_sensitivity` to show how each
     metric moves with it.
 

@@ -126,6 +126,8 @@ def register(subparsers) -> None:
     r.add_argument("--rows", metavar="FILE",
                    help="runout.json of an earlier study (or JSON lines of its rows): runs "
                         "it holds are taken from it, not repeated")
+    r.add_argument("--rows-only", action="store_true",
+                   help="with --rows: report the runs it holds and run nothing")
     r.add_argument("--json", action="store_true", help="print the study as JSON")
     r.add_argument("--out", metavar="DIR", help="write JSON, CSV, Markdown and a PNG here")
     r.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -458,10 +460,13 @@ def run_runout(args) -> int:
         laws = R.select_laws(args.laws)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if args.rows_only and not args.rows:
+        raise UsageError("--rows-only needs --rows FILE")
     rows = _read_rows(args.rows) if args.rows else None
     out = _prepare_out(args.out, "study runout-convergence")
     study = R.run_runout_study(releases, laws, spacings, order=args.order,
-                               progress=_progress(args), rows=rows)
+                               progress=_progress(args), rows=rows,
+                               run_missing=not args.rows_only)
     d = json_ready(study.as_dict())
     if out is not None:
         _staged(out, "study runout-convergence", lambda stage: _write_runout(stage, d))

@@ -127,7 +127,9 @@ The one-grain and the 99 %-volume edges keep moving down slope with every halvin
 either order: the model's deposit ends in a film that thins without limit (nothing in the
 Coulomb or mu(I) law stops a layer a few grains thick), and every finer grid resolves more
 of it.  At order 2 the 1 mm edge converges in every case, so it is the default; the
-one-grain runout is still reported beside it, as it is."""
+one-grain runout is still reported beside it, as it is.  The Pouliquen-Forterre law, whose
+friction grows as a layer thins, does not change this on the paper's slopes, all below its
+delta_1 (`slumplab study runout-convergence`, :mod:`validation.studies.runout`)."""
 
 
 def main(argv=None) -> int:

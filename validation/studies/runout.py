@@ -279,7 +279,7 @@ def finding(conv: dict) -> dict:
 
 
 def run_runout_study(releases=None, laws=None, spacings=DEFAULT_SPACINGS, order: int = 2,
-                     progress=None, rows=None) -> RunoutStudy:
+                     progress=None, rows=None, run_missing: bool = True) -> RunoutStudy:
     """Run every release x law x cell size and collect the study.
 
     Parameters
@@ -297,6 +297,8 @@ def run_runout_study(releases=None, laws=None, spacings=DEFAULT_SPACINGS, order:
     rows : list of dict, optional
         Rows already run (e.g. read back from an earlier study): runs they hold are not
         repeated.
+    run_missing : bool
+        Run what ``rows`` lacks (True), or report ``rows`` alone (False).
     """
     releases = list(RELEASES) if releases is None else list(releases)
     laws = list(LAWS) if laws is None else list(laws)
@@ -308,6 +310,8 @@ def run_runout_study(releases=None, laws=None, spacings=DEFAULT_SPACINGS, order:
                 key = (case_name(mass, slope), law, round(dx * 1e7), order)
                 if key in have:
                     out.append(have[key])
+                    continue
+                if not run_missing:
                     continue
                 row = run_one(mass, slope, law, dx, order).as_dict()
                 out.append(row)
