@@ -154,7 +154,9 @@ def relax(hnew, mx, my, dt, p):
         k = m_beta * hnew / p[P_L]
         b = mnorm - a * p[P_MU]  # > 0: mu_start >= mu_1
         bq = k + a * p[P_DMU] - b
-        if bq > 0.0:  # m^2 + bq m - b k = 0, in the form without cancellation
+        if not k < math.inf:  # L -> 0: the flowing branch is tan delta_1 (Coulomb)
+            m = b
+        elif bq > 0.0:  # m^2 + bq m - b k = 0, in the form without cancellation
             q = bq / k
             m = 2.0 * b / (q + math.sqrt(q * q + 4.0 * b / k))
         else:

@@ -257,3 +257,27 @@ def test_the_variant_is_its_own():
     assert kernel_flags(_paper(10, PAPER_PF)) == (ks.POULIQUEN, False, True, 1)
     assert kernel_flags(_paper(10, PAPER_PF, gamma=(1.25, 1.0, 1.25), order=2)) == (
         ks.POULIQUEN, True, True, 2)
+
+
+def test_no_arrest_only_above_the_most_friction_the_law_gives():
+    from slumplab.model import no_arrest_reason
+
+    pf = PouliquenForterre(D1, D2, L)                      # no hysteresis: the limit is delta_2
+    assert no_arrest_reason(math.radians(30.0), pf) is None
+    assert "will not stop" in no_arrest_reason(math.radians(31.0), pf)
+    hyst = PouliquenForterre(D1, D2, L, delta_3=D3)        # tan d3 + tan d2 - tan d1
+    top = math.degrees(math.atan(math.tan(D3) + math.tan(D2) - math.tan(D1)))
+    assert no_arrest_reason(math.radians(top - 0.1), hyst) is None
+    assert no_arrest_reason(math.radians(top + 0.1), hyst) is not None
+
+
+def test_a_vanishing_length_scale_is_coulomb_in_the_kernel_too():
+    """L = 5e-324 m (the smallest double) overflows the flowing branch's K: the kernel takes
+    the L -> 0 limit, Coulomb tan(delta_1), not a NaN."""
+    pf = PouliquenForterre(D1, D2, 5e-324)
+    p = kernel_parameters(_layer(1e-3, pf))
+    relax = ks.kernel_namespace(ks.POULIQUEN, False, True, 1).relax
+    h, dt, m = 1e-3, 1e-3, 0.05
+    got = relax(h, m, 0.0, dt, p)[0]
+    source = m + dt * G * math.sin(THETA) * h
+    assert got == pytest.approx(source - dt * math.tan(D1) * G * math.cos(THETA) * h, rel=1e-12)
