@@ -18,7 +18,7 @@ from .arrest import no_arrest_reason
 from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
 from .kernels.records import Fields, FrontProbe, Limits, Params, Progress, RunOutcome
-from .scene import Box, Coulomb, Frictionless, MuI, Outputs, Scene
+from .scene import Box, Coulomb, Frictionless, MuI, Outputs, PouliquenForterre, Scene
 from .threads import current_threads, numba_threads, set_numba_threads
 
 # numba's OpenMP threads wait at the end of every parallel step.  GNU OpenMP spins there by
@@ -178,8 +178,8 @@ def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
     """The compile-time specialisation a scene calls for: (friction, gamma, hllc, order).
 
     A frictionless scene runs the Coulomb kernel (with mu = 0), and the Coulomb kernel takes
-    shape factors at run time, so ``gamma`` is True only for mu(I) with some shape factor
-    other than 1: the effects that cost run time when compiled in are specialised, the
+    shape factors at run time, so ``gamma`` is True only for mu(I) or Pouliquen-Forterre with
+    some shape factor other than 1: the effects that cost run time when compiled in are specialised, the
     others are not (the same bits as fully specialised kernels; see docs/performance.md).
     """
     fr = scene.friction
@@ -188,13 +188,17 @@ def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
     if isinstance(fr, MuI):
         return (ks.MU_I, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc",
                 scene.order)
+    if isinstance(fr, PouliquenForterre):
+        return (ks.POULIQUEN, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc",
+                scene.order)
     raise TypeError(fr)  # pragma: no cover - Scene validates
 
 
 def variant_name(flags: tuple[int, bool, bool, int]) -> str:
-    """A readable name of a kernel variant, e.g. ``"coulomb-hllc-o1"``, ``"mui-gamma-hll-o2"``."""
+    """A readable name of a kernel variant, e.g. ``"coulomb-hllc-o1"``, ``"mui-gamma-hll-o2"``,
+    ``"pf-hllc-o2"``."""
     kind, gamma, hllc, order = flags
-    law = {ks.COULOMB: "coulomb", ks.MU_I: "mui"}[kind]
+    law = {ks.COULOMB: "coulomb", ks.MU_I: "mui", ks.POULIQUEN: "pf"}[kind]
     return f"{law}{'-gamma' if gamma else ''}-{'hllc' if hllc else 'hll'}-o{order}"
 
 
@@ -202,10 +206,15 @@ def kernel_parameters(scene: Scene) -> Params:
     """The floats the kernels read (:class:`model.kernels.records.Params`), SI units."""
     fr = scene.friction
     mu = mu2 = i0 = 0.0
+    law = dict.fromkeys(("mu3", "dmu", "length", "beta", "gexp"), 0.0)
     if isinstance(fr, Coulomb):
         mu = mu2 = fr.mu
     elif isinstance(fr, MuI):
         mu, mu2, i0 = fr.mu_s, fr.mu_2, fr.I0
+    elif isinstance(fr, PouliquenForterre):
+        mu, mu2 = fr.mu_1, fr.mu_2
+        law = {"mu3": fr.mu_3, "dmu": fr.mu_2 - fr.mu_1, "length": fr.L, "beta": fr.beta,
+               "gexp": fr.gamma}
     g1, g2, g3 = scene.gamma
     return Params(
         dx=float(scene.dx), gp=scene.g * math.cos(scene.slope),
@@ -214,7 +223,8 @@ def kernel_parameters(scene: Scene) -> Params:
         h_dry=float(scene.h_dry), g1=float(g1), g2=float(g2), g3=float(g3),
         cfl=float(scene.cfl), h_thin=THIN_FRACTION * scene.h_ref,
         # outflow that stops a run: more than round-off of the released volume
-        out_tol=1e-13 * scene.h_ref * scene.dx * scene.dx)
+        out_tol=1e-13 * scene.h_ref * scene.dx * scene.dx,
+        **{k: float(v) for k, v in law.items()})
 
 
 def compile_kernels(scene: Scene) -> float:

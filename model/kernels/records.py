@@ -50,6 +50,16 @@ class Params(NamedTuple):
         Depth below which a face takes plug flow, whatever the shape factors [m].
     out_tol : float
         Outflow volume that ends a run on a bounded plane [m^3].
+    mu3, dmu : float
+        Pouliquen-Forterre only (0 otherwise; ``mu`` and ``mu2`` are then tan(delta_1) and
+        tan(delta_2)): tan(delta_3) and tan(delta_2) - tan(delta_1) [-].
+    length : float
+        Pouliquen-Forterre only: the law's length scale L [m] (0 otherwise).
+    beta, gexp : float
+        Pouliquen-Forterre only: the Froude number beta where the flowing branch begins, and
+        the exponent gamma of the intermediate branch [-] (0 otherwise).
+
+    The law's fields default to 0, so that a scene under another law need not name them.
     """
 
     dx: float
@@ -67,6 +77,11 @@ class Params(NamedTuple):
     cfl: float
     h_thin: float
     out_tol: float
+    mu3: float = 0.0
+    dmu: float = 0.0
+    length: float = 0.0
+    beta: float = 0.0
+    gexp: float = 0.0
 
 
 class Fields(NamedTuple):
