@@ -113,12 +113,53 @@ def has_control(text: str) -> bool:
     return _CONTROL.search(text) is not None
 
 
+def mount_identity(fd: int) -> tuple:
+    """Which mount an open file or folder lies on: ``(mount id or None, device number)``.
+
+    The mount id is Linux's (``mnt_id`` of ``/proc/self/fdinfo``): it tells a bind mount
+    from the folder around it even when both lie on one filesystem, where the device
+    number is the same.  Elsewhere only the device number is known (a mount of another
+    filesystem differs in it).
+    """
+    mnt = None
+    try:
+        with open(f"/proc/self/fdinfo/{fd}", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("mnt_id:"):
+                    mnt = int(line.split()[1])
+                    break
+    except (OSError, ValueError, IndexError):
+        mnt = None
+    return mnt, os.fstat(fd).st_dev
+
+
+def other_mount(a: tuple, b: tuple) -> bool:
+    """Whether two :func:`mount_identity` values are of different mounts."""
+    if a[1] != b[1]:
+        return True
+    return a[0] is not None and b[0] is not None and a[0] != b[0]
+
+
+class MountPointError(OSError):
+    """A file or folder below the ingested folder is a mount point (``what`` names it)."""
+
+    def __init__(self, what: str):
+        super().__init__(errno.EXDEV, what)
+        self.what = what
+
+
 def _open_no_follow(path: Path, base: Path | None) -> int:
     """Open ``path`` for reading without following a symbolic link anywhere from ``base``
     (exclusive) down, or at ``path`` itself without ``base``: each folder is opened relative
     to the one above it with ``O_NOFOLLOW``, so a link swapped in after a check is refused
     at the open.  ``O_NONBLOCK``: a FIFO does not block the open.  Raises OSError (ELOOP
-    for a link, ENOTDIR for a link to a folder on the way)."""
+    for a link, ENOTDIR for a link to a folder on the way).
+
+    With ``base``, every folder on the way and the file itself must lie on the mount of
+    ``base`` (:func:`mount_identity`): a file or folder bind-mounted into the ingested
+    folder brings in what lies elsewhere, as a link would, and raises
+    :class:`MountPointError`.
+    """
     flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) \
         | getattr(os, "O_CLOEXEC", 0)
     if base is None or not hasattr(os, "O_DIRECTORY") or os.open not in os.supports_dir_fd:
@@ -126,12 +167,22 @@ def _open_no_follow(path: Path, base: Path | None) -> int:
     parts = Path(path).relative_to(base).parts
     fd = os.open(base, os.O_RDONLY | os.O_DIRECTORY | getattr(os, "O_CLOEXEC", 0))
     try:
+        home = mount_identity(fd)
         for name in parts[:-1]:
             nxt = os.open(name, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW
                           | getattr(os, "O_CLOEXEC", 0), dir_fd=fd)
             os.close(fd)
             fd = nxt
-        return os.open(parts[-1], flags, dir_fd=fd)
+            if other_mount(mount_identity(fd), home):
+                raise MountPointError(f"folder {name!r} on its path is a mount point")
+        out = os.open(parts[-1], flags, dir_fd=fd)
+        try:
+            if other_mount(mount_identity(out), home):
+                raise MountPointError("the file is a mount point")
+        except BaseException:
+            os.close(out)
+            raise
+        return out
     finally:
         os.close(fd)
 
@@ -141,7 +192,8 @@ def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Probl
     """Read a file of at most ``max_bytes`` bytes; record a problem if it is larger.
 
     The file is opened without following symbolic links (none from ``base`` down, or none
-    at ``path`` without it) and every check is made on the opened descriptor
+    at ``path`` without it), refusing a file or folder below ``base`` that is a mount point
+    (:func:`mount_identity`), and every check is made on the opened descriptor
     (:func:`os.fstat`), never on the path again, so nothing swapped in between a check and
     the read is read.
 
@@ -165,6 +217,11 @@ def read_limited(path: Path, max_bytes: int, filename: str, problems: list[Probl
     """
     try:
         fd = _open_no_follow(Path(path), base)
+    except MountPointError as exc:
+        problems.append(Problem(filename, None, None,
+                                f"{exc.what} (mounted from elsewhere, refused: copy the "
+                                "file into the folder instead)"))
+        return None
     except OSError as exc:
         if exc.errno in (errno.ELOOP, errno.EMLINK):
             why = "input file is a symbolic link (refused)"
@@ -312,5 +369,5 @@ def fsync_dir(path) -> None:
         os.close(fd)
 
 
-__all__ = ["link_problem", "decode_bytes", "has_control", "read_limited", "depth_within",
+__all__ = ["link_problem", "mount_identity", "other_mount", "MountPointError", "decode_bytes", "has_control", "read_limited", "depth_within",
            "atomic_write_bytes", "atomic_write_text", "umask_mode", "fsync_dir"]

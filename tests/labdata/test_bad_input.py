@@ -10,6 +10,7 @@ from __future__ import annotations
 import codecs
 import os
 import re
+import sys
 from dataclasses import dataclass
 from typing import Callable
 
@@ -427,3 +428,81 @@ def test_a_link_swapped_in_after_the_check_is_refused_at_the_open(where, tmp_pat
     assert code == 2, err
     assert "symbolic link" in err and "(refused)" in err and "Traceback" not in err
     assert not store.exists()
+
+
+# ------------------------------------------------------------------ bind mounts
+def _unshare_works() -> bool:
+    import shutil
+    import subprocess
+
+    if not sys.platform.startswith("linux") or shutil.which("unshare") is None:
+        return False
+    try:
+        return subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "true"],
+                              capture_output=True, timeout=30).returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        return False
+
+
+@pytest.mark.skipif(not _unshare_works(),
+                    reason="needs Linux user and mount namespaces (unshare) for a bind mount")
+@pytest.mark.parametrize("where", ["table", "experiment-toml"])
+def test_a_bind_mounted_file_is_refused(where, tmp_path):
+    """A real bind mount, made in a private mount namespace of a child: the file at the
+    table's (or experiment.toml's) name is another file, bind-mounted from outside the folder
+    (same filesystem, so the device numbers agree; the mount id tells them apart)."""
+    import json
+    import subprocess
+
+    src = make_experiment(tmp_path / "e", tables=PERIM_ONLY)
+    name = "p.csv" if where == "table" else "experiment.toml"
+    outside = tmp_path / "outside" / name
+    outside.parent.mkdir()
+    outside.write_bytes((src / name).read_bytes())
+    store = tmp_path / "store"
+    child = (
+        "import subprocess, sys\n"
+        f"subprocess.run(['mount', '--bind', {str(outside)!r}, {str(src / name)!r}], check=True)\n"
+        "from slumplab.reports.cli import main\n"
+        f"sys.exit(main(['ingest', {str(src)!r}, '--store', {str(store)!r}]))\n")
+    proc = subprocess.run(["unshare", "--user", "--map-root-user", "--mount", sys.executable,
+                           "-c", child], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert f"e/{name}" in proc.stderr
+    assert "is a mount point (mounted from elsewhere, refused" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not store.exists(), json.dumps(os.listdir(tmp_path))
+
+
+@pytest.mark.parametrize("where", ["table", "experiment-toml"])
+def test_a_file_on_another_mount_is_refused(where, tmp_path, monkeypatch, capsys):
+    """Without a real mount: the file's mount identity is made to differ from its folder's
+    (as a bind mount's mount id, or another filesystem's device number, would)."""
+    from slumplab.labdata import safeio
+
+    src = make_experiment(tmp_path / "e", tables=PERIM_ONLY)
+    name = "p.csv" if where == "table" else "experiment.toml"
+    ino = os.stat(src / name).st_ino
+    real = safeio.mount_identity
+
+    def identity(fd):
+        mnt, dev = real(fd)
+        return (None, dev + 1) if os.fstat(fd).st_ino == ino else (mnt, dev)
+
+    monkeypatch.setattr(safeio, "mount_identity", identity)
+    store = tmp_path / "store"
+    code = main(["ingest", str(src), "--store", str(store)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert f"e/{name}" in err and "the file is a mount point (mounted from elsewhere" in err
+    assert "Traceback" not in err
+    assert not store.exists()
+
+
+def test_mount_identity_tells_mounts_apart():
+    from slumplab.labdata.safeio import other_mount
+
+    assert not other_mount((47, 65024), (47, 65024))
+    assert other_mount((67, 65024), (47, 65024))          # bind mount, same filesystem
+    assert other_mount((None, 65025), (47, 65024))        # another filesystem
+    assert not other_mount((None, 65024), (47, 65024))    # no mount id: devices agree
