@@ -90,7 +90,7 @@ def _samples(p: np.ndarray, spacing: float) -> np.ndarray:
     return np.vstack([q[k] + step[k] * t[:, None], q[-1:]])
 
 
-def distance_to_outline(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
+def distance_to_outline(pts: np.ndarray, poly: np.ndarray, points=None) -> np.ndarray:
     """Distance of each point to the closest edge of a closed polygon [m].
 
     An STRtree (GEOS, through shapely) over the polygon's edges gives each point its
@@ -105,6 +105,10 @@ def distance_to_outline(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
         Points (m, 2) of x, y [m].
     poly : numpy.ndarray
         Closed polygon (n, 2) of x, y [m] (first vertex repeated last), n >= 2.
+    points : numpy.ndarray of shapely.Point, optional
+        ``shapely.points(pts)``, where the caller measures the same points against many
+        outlines (a calibration, against the model's at every evaluation) and builds them
+        once.
 
     Returns
     -------
@@ -116,9 +120,12 @@ def distance_to_outline(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
     out = np.full(pts.shape[0], np.inf)
     if pts.shape[0] == 0:
         return out
+    if points is None:
+        points = shapely.points(pts)
+    elif len(points) != pts.shape[0]:
+        raise ValueError(f"{len(points)} shapely points for {pts.shape[0]} points")
     tree = shapely.STRtree(shapely.linestrings(np.stack([poly[:-1], poly[1:]], axis=1)))
-    (i, _), d = tree.query_nearest(shapely.points(pts), return_distance=True,
-                                   all_matches=False)
+    (i, _), d = tree.query_nearest(points, return_distance=True, all_matches=False)
     out[i] = d
     return out
 

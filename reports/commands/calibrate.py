@@ -12,7 +12,6 @@ input exits 2 and writes nothing.
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
@@ -20,7 +19,7 @@ from pathlib import Path
 from slumplab.labdata.schema import echo
 from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
-from slumplab.validation.jsonready import json_ready
+from slumplab.validation.jsonready import json_chunks, json_text
 
 from ..cli import UsageError
 from ..outdir import OutputFolderError, prepare_output, staged_folder
@@ -241,7 +240,7 @@ def run(args) -> int:
                     if result.get("saved") else "")
             raise UsageError(f"--out: {exc}{kept}") from None
     if args.json:
-        print(json.dumps(json_ready(result), indent=1))
+        print(json_text(result))
     else:
         print(summary_text(result))
         if out is not None:
@@ -350,8 +349,8 @@ def write_outputs(result: dict, out: Path, before_rename=None) -> None:
         figs = FC.write_figures(result, stage)
         if before_rename is not None:
             before_rename()
-        (stage / "calibration.json").write_text(json.dumps(json_ready(result), indent=1),
-                                                encoding="utf-8")
+        with open(stage / "calibration.json", "w", encoding="utf-8") as fh:
+            fh.writelines(json_chunks(result))
         md = ["# Friction calibration", ""]
         md += [escape_markdown(line) + "\n" for line in summary_text(result).split("\n")]
         for name in figs:

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from slumplab.model.sources import KERNELS_DIR, MODEL_DIR, source_digest
-from slumplab.validation.jsonready import json_ready
+from slumplab.validation.jsonready import json_chunks, json_ready, json_text
 
 
 def test_numpy_values_and_missing_numbers_become_standard_json():
@@ -22,6 +22,36 @@ def test_numpy_values_and_missing_numbers_become_standard_json():
 
 def test_nested_arrays_with_nan_are_cleaned_too():
     assert json_ready([np.array([[1.0, np.nan]])]) == [[[1.0, None]]]
+
+
+#: A result with nesting of every kind, numpy values, missing numbers and a residual table.
+RESULT = {
+    "law": "coulomb", 3: (np.int64(1), 2.5), "empty": {}, "none": [], "arr": np.arange(3.0),
+    "nested": [[1, [2, {"k": np.float32(0.5)}]], {"x": [math.nan]}],
+    "rows": [{"experiment": "e-1", "quantity": "front", "index": 0, "model": 0.25,
+              "measured": 0.0, "sigma": 1e-3, "residual": 250.0, "fitted": True},
+             {"experiment": 'a "quoted" }, { name', "quantity": "x_d", "index": np.int64(0),
+              "model": math.nan, "measured": np.float64(0.1), "sigma": 1e-3,
+              "residual": math.inf, "fitted": np.bool_(False)}],
+    "mixed": [{"a": 1}, {"b": [1, 2]}],
+}
+
+
+def test_json_text_reads_back_as_json_ready():
+    text = json_text(RESULT)
+    assert json.loads(text) == json_ready(RESULT)
+    assert "".join(json_chunks(RESULT)) == text
+    assert "NaN" not in text and "Infinity" not in text
+
+
+def test_json_text_indents_as_json_dumps_but_writes_a_record_a_line():
+    plain = {k: v for k, v in RESULT.items() if k != "rows"}
+    plain["mixed"] = [{"a": 1}, {"b": [1, 2]}]            # not all flat: indented
+    assert json_text(plain) == json.dumps(json_ready(plain), indent=1)
+    lines = json_text({"rows": RESULT["rows"]}).split("\n")
+    assert lines[0] == "{" and lines[1] == ' "rows": [' and lines[-2:] == [" ]", "}"]
+    assert [json.loads(ln.strip().rstrip(",")) for ln in lines[2:-2]] == \
+        json_ready(RESULT["rows"])
 
 
 def test_source_digest_changes_with_a_file_name_or_its_bytes(tmp_path):

@@ -104,6 +104,128 @@ def fd_steps(names) -> np.ndarray:
 REPORTED_ONLY = ("x_d", "x_up", "y_inf", "h_inf")
 
 
+#: The kind of measurement (:attr:`Target.sigma_source` key) each quantity belongs to.
+QUANTITY_KIND = {"x_d": "perimeter", "x_up": "perimeter", "y_inf": "perimeter",
+                 "perimeter": "perimeter", "h_inf": "profile", "pin": "profile",
+                 "front": "front"}
+
+
+@dataclass
+class LabSide:
+    """What the residuals of one experiment take from the lab alone, whatever the parameters.
+
+    Column ``i`` of every array is residual ``i`` of :func:`residual_items`, in its order;
+    the model's side of each is :func:`model_values`.
+
+    Attributes
+    ----------
+    quantity : list of str
+        ``x_d``, ``x_up``, ``y_inf``, ``perimeter``, ``h_inf``, ``pin`` or ``front``.
+    index : numpy.ndarray of int
+        Row of the measurement within its quantity (0 for the extents and h_inf).
+    measured : numpy.ndarray
+        The lab value [m]: the extent or h_inf from :func:`metrics.lab_metrics`, else 0.
+    sigma : numpy.ndarray
+        Standard uncertainty [m].
+    fitted : numpy.ndarray of bool
+        False for the quantities of :data:`REPORTED_ONLY`.
+    perimeter_points : numpy.ndarray of shapely.Point or None
+        The measured perimeter's vertices as points, for :func:`agreement.distance_to_outline`.
+    """
+
+    quantity: list
+    index: np.ndarray
+    measured: np.ndarray
+    sigma: np.ndarray
+    fitted: np.ndarray
+    perimeter_points: object = None
+
+    def __len__(self) -> int:
+        return len(self.quantity)
+
+
+def lab_side(target: Target) -> LabSide:
+    """The lab side of an experiment's residuals (see :class:`LabSide`), computed once per
+    calibration: :func:`metrics.lab_metrics` of a large perimeter is not recomputed for
+    every evaluation of the objective."""
+    meas, sig = target.measured, target.sigma
+    per, pins, front = meas.get("perimeter"), meas.get("profile"), meas.get("front")
+    lab = lab_metrics(per, pins)
+    quantity, index, measured, sigma = [], [], [], []
+
+    def block(name, s):
+        s = np.asarray(s, dtype=float).reshape(-1)
+        quantity.extend([name] * len(s))
+        index.append(np.arange(len(s)))
+        measured.append(np.zeros(len(s)))
+        sigma.append(s)
+
+    def single(name, value, s):
+        quantity.append(name)
+        index.append(np.zeros(1, dtype=int))
+        measured.append(np.array([value], dtype=float))
+        sigma.append(np.array([s], dtype=float))
+
+    if per is not None:
+        s_v = float(np.median(sig["perimeter"]))
+        for q, s in (("x_d", s_v), ("x_up", s_v), ("y_inf", math.sqrt(2.0) * s_v)):
+            single(q, getattr(lab, q), s)
+        block("perimeter", np.asarray(sig["perimeter"])[: len(per)])
+    if pins is not None:
+        k_deep = int(np.nanargmax(pins[:, 2]))
+        single("h_inf", lab.h_inf, float(sig["profile"][k_deep]))
+        block("pin", np.asarray(sig["profile"])[: len(pins)])
+    if front is not None:
+        block("front", np.asarray(sig["front"])[: len(front)])
+    cat = (lambda parts, dt: np.concatenate(parts).astype(dt) if parts
+           else np.zeros(0, dtype=dt))
+    points = None
+    if per is not None and len(per):
+        import shapely
+
+        points = shapely.points(np.asarray(per, dtype=float).reshape(-1, 2))
+    return LabSide(quantity, cat(index, np.int64), cat(measured, float), cat(sigma, float),
+                   np.array([q not in REPORTED_ONLY for q in quantity], dtype=bool), points)
+
+
+def model_values(target: Target, rec, lab: LabSide | None = None) -> np.ndarray:
+    """The model's side of an experiment's residuals, in the order of :func:`lab_side`.
+
+    Each perimeter vertex: its distance to the model's one-grain outline [m]; each pin:
+    the absolute depth difference from :func:`metrics.pin_residuals` [m]; each front
+    point: likewise from :func:`metrics.front_residuals` [m]; the extents and h_inf: the
+    model deposit's (:func:`metrics.field_metrics`).  NaN where the model cannot give
+    one (a failed run, no outline, no front).
+    """
+    meas = target.measured
+    failed = rec.status == "failed"
+    thr = default_edge_threshold(target.release.grain_diameter)
+    mm = field_metrics(rec.h, rec.x, rec.y, thr) if not failed else None
+    poly = model_perimeter(rec.h, rec.x, rec.y, thr) if not failed else np.zeros((0, 2))
+    ok = not failed and len(poly) >= 4
+    nan = math.nan
+    per, pins, front = meas.get("perimeter"), meas.get("profile"), meas.get("front")
+    parts = []
+    if per is not None:
+        parts.append(np.array([getattr(mm, q) if ok else nan for q in ("x_d", "x_up", "y_inf")],
+                              dtype=float))
+        pts = lab.perimeter_points if lab is not None else None
+        parts.append(distance_to_outline(per, poly, pts) if ok else np.full(len(per), nan))
+    if pins is not None:
+        parts.append(np.array([mm.h_inf if ok else nan], dtype=float))
+        parts.append(pin_residuals(rec.h, rec.x, rec.y, pins) if not failed
+                     else np.full(len(pins), nan))
+    if front is not None:
+        have = not failed and rec.front is not None
+        parts.append(front_residuals(rec.front, front) if have else np.full(len(front), nan))
+    out = (np.concatenate([np.asarray(v, dtype=float).reshape(-1) for v in parts]) if parts
+           else np.zeros(0))
+    if lab is not None and len(out) != len(lab):
+        raise ValueError(f"{target.experiment_id}: {len(out)} model values for {len(lab)} "
+                         "lab residuals")
+    return out
+
+
 def residual_items(target: Target, rec) -> list[tuple[str, int, float, float, float]]:
     """``(quantity, index, model, measured, sigma)`` for everything the experiment has.
 
@@ -113,43 +235,26 @@ def residual_items(target: Target, rec) -> list[tuple[str, int, float, float, fl
     (likewise from :func:`metrics.front_residuals`); the absolute value leaves the sum of
     squares and its Gauss-Newton steps unchanged.  Reported only (:data:`REPORTED_ONLY`):
     x_d, x_up (sigma of one vertex), y_inf (sqrt(2) of one vertex) and h_inf (sigma of the
-    deepest pin).
+    deepest pin).  One tuple per residual, for reading; the objective works on the arrays
+    of :func:`lab_side` and :func:`model_values`.
     """
-    meas, sig = target.measured, target.sigma
-    failed = rec.status == "failed"
-    thr = default_edge_threshold(target.release.grain_diameter)
-    mm = field_metrics(rec.h, rec.x, rec.y, thr) if not failed else None
-    poly = model_perimeter(rec.h, rec.x, rec.y, thr) if not failed else np.zeros((0, 2))
-    ok = not failed and len(poly) >= 4
-    items = []
-    nan = math.nan
-    per, pins, front = meas.get("perimeter"), meas.get("profile"), meas.get("front")
-    lab = lab_metrics(per, pins)
-    if per is not None:
-        s_v = float(np.median(sig["perimeter"]))
-        for q, s in (("x_d", s_v), ("x_up", s_v), ("y_inf", math.sqrt(2.0) * s_v)):
-            items.append((q, 0, getattr(mm, q) if ok else nan, getattr(lab, q), s))
-        d = distance_to_outline(per, poly) if ok else np.full(len(per), nan)
-        items += [("perimeter", k, float(v), 0.0, float(s))
-                  for k, (v, s) in enumerate(zip(d, sig["perimeter"]))]
-    if pins is not None:
-        k_deep = int(np.nanargmax(pins[:, 2]))
-        items.append(("h_inf", 0, mm.h_inf if ok else nan, lab.h_inf, float(sig["profile"][k_deep])))
-        res = (pin_residuals(rec.h, rec.x, rec.y, pins) if not failed
-               else np.full(len(pins), nan))
-        items += [("pin", k, float(v), 0.0, float(s))
-                  for k, (v, s) in enumerate(zip(res, sig["profile"]))]
-    if front is not None:
-        have = not failed and rec.front is not None
-        res = front_residuals(rec.front, front) if have else np.full(len(front), nan)
-        items += [("front", k, float(v), 0.0, float(s))
-                  for k, (v, s) in enumerate(zip(res, sig["front"]))]
-    return items
+    lab = lab_side(target)
+    model = model_values(target, rec, lab)
+    return list(zip(lab.quantity, lab.index.tolist(), model.tolist(), lab.measured.tolist(),
+                    lab.sigma.tolist()))
 
 
 def normalised(items) -> np.ndarray:
     """``(model - measured) / sigma`` of residual items; :data:`PENALTY` where not finite."""
     r = np.array([(m - d) / s for _, _, m, d, s in items], dtype=float)
+    r[~np.isfinite(r)] = PENALTY
+    return r
+
+
+def normalised_arrays(model: np.ndarray, measured: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """:func:`normalised` of residuals given as arrays (the same values, element by element)."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        r = (np.asarray(model, dtype=float) - measured) / sigma
     r[~np.isfinite(r)] = PENALTY
     return r
 
@@ -192,15 +297,28 @@ class Objective:
                  progress=None, free=()):
         self.names = law_names(law, free)
         self.targets, self.law, self.resolution, self.cache = targets, law, resolution, cache
-        self.memo: dict[tuple, tuple[np.ndarray, list]] = {}
+        #: theta key -> (fitted normalised residuals, model values of every residual)
+        self.memo: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self.scenes: set[str] = set()
         self.computed = 0
         self.progress = progress
+        self._lab: list[LabSide] | None = None
 
-    def _evaluate(self, theta):
+    def lab(self) -> list[LabSide]:
+        """The lab side of every target's residuals (:func:`lab_side`), built once."""
+        if self._lab is None:
+            self._lab = [lab_side(t) for t in self.targets]
+            self._measured = np.concatenate([a.measured for a in self._lab] or [np.zeros(0)])
+            self._sigma = np.concatenate([a.sigma for a in self._lab] or [np.zeros(0)])
+            self._fitted = np.concatenate([a.fitted for a in self._lab]
+                                          or [np.zeros(0, dtype=bool)])
+        return self._lab
+
+    def _evaluate(self, theta) -> np.ndarray:
         key = tuple(round(float(v), 9) for v in theta)
         if key in self.memo:
-            return self.memo[key][:2]
+            return self.memo[key][0]
+        labs = self.lab()
         ps = param_set(self.law, key)
         jobs = {t.experiment_id: Case(t.release, ps, self.resolution, t.measured).scene()
                 for t in self.targets}
@@ -209,37 +327,57 @@ class Objective:
         self.computed += self.cache.misses - misses
         from slumplab.validation.cache import scene_key
         self.scenes |= {scene_key(s) for s in jobs.values()}
-        items = []
-        for t in self.targets:
-            items += [(t.experiment_id, *it) for it in residual_items(t, recs[t.experiment_id])]
-        r_all = normalised([it[1:] for it in items])
-        fitted = np.array([it[1] not in REPORTED_ONLY for it in items], dtype=bool)
-        r = r_all[fitted]
-        self.memo[key] = (r, items, r_all, fitted)
+        parts = [model_values(t, recs[t.experiment_id], a) for t, a in zip(self.targets, labs)]
+        model = np.concatenate(parts) if parts else np.zeros(0)
+        r = normalised_arrays(model, self._measured, self._sigma)[self._fitted]
+        self.memo[key] = (r, model)
         if self.progress:
             self.progress(len(self.memo))
-        return self.memo[key][:2]
+        return r
 
     def residuals(self, theta) -> np.ndarray:
         """Normalised residual vector at ``theta`` [degree]."""
-        return self._evaluate(theta)[0]
+        return self._evaluate(theta)
 
     def chi2(self, theta) -> float:
         """Sum of squared normalised residuals at ``theta`` [degree]."""
         r = self.residuals(theta)
         return float(r @ r)
 
+    def chi2_per_experiment(self, theta) -> dict:
+        """``{experiment id: its share of chi^2}`` at ``theta`` [degree] (the fitted
+        residuals only; summed in the residuals' order)."""
+        r = self.residuals(theta)
+        per = {t.experiment_id: 0.0 for t in self.targets}
+        start = 0
+        for t, a in zip(self.targets, self.lab()):
+            n = int(a.fitted.sum())
+            sq = r[start:start + n] * r[start:start + n]
+            start += n
+            if n:
+                eid = t.experiment_id
+                per[eid] = float(np.cumsum(np.concatenate([[per[eid]], sq]))[-1])
+        return per
+
     def table(self, theta) -> list[dict]:
         """The residuals at ``theta`` as rows (experiment, quantity, index, model, measured,
         sigma [m], sigma_source, residual)."""
         self._evaluate(theta)
-        _, items, r, fitted = self.memo[tuple(round(float(v), 9) for v in theta)]
-        src = {t.experiment_id: t.sigma_source for t in self.targets}
-        kind = {"x_d": "perimeter", "x_up": "perimeter", "y_inf": "perimeter",
-                "perimeter": "perimeter", "h_inf": "profile", "pin": "profile", "front": "front"}
-        return [{"experiment": e, "quantity": q, "index": k, "model": m, "measured": d,
-                 "sigma": s, "sigma_source": src[e].get(kind[q], "default"), "residual": float(v),
-                 "fitted": bool(f)} for (e, q, k, m, d, s), v, f in zip(items, r, fitted)]
+        _, model = self.memo[tuple(round(float(v), 9) for v in theta)]
+        r = normalised_arrays(model, self._measured, self._sigma)
+        rows, start = [], 0
+        for t, a in zip(self.targets, self.lab()):
+            e, src = t.experiment_id, t.sigma_source
+            stop = start + len(a)
+            rows += [{"experiment": e, "quantity": q, "index": k, "model": m, "measured": d,
+                      "sigma": s, "sigma_source": src.get(QUANTITY_KIND[q], "default"),
+                      "residual": v, "fitted": f}
+                     for q, k, m, d, s, v, f in zip(
+                         a.quantity, a.index.tolist(), model[start:stop].tolist(),
+                         a.measured.tolist(), a.sigma.tolist(), r[start:stop].tolist(),
+                         a.fitted.tolist())]
+            start = stop
+        return rows
 
     @property
     def runs(self) -> int:
@@ -305,8 +443,8 @@ def fd_jacobian(fun, x, step, lo, hi) -> np.ndarray:
     lo, hi : array_like
         Bounds of x.
     """
-    from slumplab.validation.uncertainty.sensitivity import (BaseCase, coefficients,
-        perturbed_scenes)
+    from slumplab.validation.uncertainty.sensitivity import (BaseCase, job_ids,
+        perturbed_scenes, span)
 
     x = np.asarray(x, dtype=float)
     steps = np.broadcast_to(np.asarray(step, dtype=float), x.shape)
@@ -320,8 +458,7 @@ def fd_jacobian(fun, x, step, lo, hi) -> np.ndarray:
         else:
             one_sided[k] = steps[k] if hi[k] - x[k] >= x[k] - lo[k] else -steps[k]
     points = perturbed_scenes(base, central)
-    results = {jid: dict(enumerate(fun(p))) for jid, p in points.items()}
-    coeffs = coefficients(central, results)
+    results = {jid: np.asarray(fun(p), dtype=float) for jid, p in points.items()}
     f0 = None
     cols = []
     for k, n in enumerate(names):
@@ -331,8 +468,9 @@ def fd_jacobian(fun, x, step, lo, hi) -> np.ndarray:
             b[k] += one_sided[k]
             cols.append((fun(b) - f0) / one_sided[k])
         else:
-            c = coeffs[n]
-            cols.append(np.array([c[i] for i in range(len(c))]))
+            # coefficients() of the sensitivity engine, as arrays: one residual per "metric"
+            plus, minus = job_ids(n)
+            cols.append((results[plus] - results[minus]) / span(None, n, dict(central)[n]))
     return np.column_stack(cols)
 
 
@@ -402,10 +540,8 @@ def coarse_stage(obj: Objective, sets: list[ParamSet]) -> dict:
             theta = [math.degrees(ps.delta_s), math.degrees(ps.delta_2)]
             if "i0" in obj.names:
                 theta.append(paper.I0 if math.isnan(ps.i0) else ps.i0)
-        r, items = obj._evaluate(theta)
-        per = {t.experiment_id: 0.0 for t in obj.targets}
-        for (eid, *_), v in zip([it for it in items if it[1] not in REPORTED_ONLY], r):
-            per[eid] = per.get(eid, 0.0) + float(v * v)
+        r = obj.residuals(theta)
+        per = obj.chi2_per_experiment(theta)
         rows.append({"set_id": ps.set_id, "theta": theta, "chi2": float(r @ r),
                      "per_experiment": per})
     if not rows:
@@ -442,6 +578,7 @@ class LawFit:
 __all__ = ["LAWS", "FREEABLE", "I0_BOUNDS", "FD_STEP_I0", "law_names", "unit_of", "fd_steps",
            "DEFAULT_SIGMA", "FD_STEP_DEG", "SLOPE_MARGIN_DEG", "MAX_ANGLE_DEG",
            "PENALTY", "REPORTED_ONLY", "CalibrationError", "Target", "load_targets", "group_ids",
-           "residual_items", "normalised", "param_set", "Objective", "physical_bounds",
+           "residual_items", "normalised", "normalised_arrays", "lab_side", "model_values",
+           "LabSide", "QUANTITY_KIND", "param_set", "Objective", "physical_bounds",
            "fd_jacobian", "least_squares_fit", "refine", "coarse_stage",
            "LawFit", "single_threaded"]
