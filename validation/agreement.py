@@ -6,10 +6,47 @@ the release axis, ``x`` down-slope, ``y`` across).
 
 from __future__ import annotations
 
+import hashlib
+import threading
+from collections import OrderedDict
+
 import numpy as np
 import shapely
 
 from .shapes import NAN, as_polygon
+
+#: Arrays of at least this many points have what is built from them kept (:func:`_kept`).
+KEEP_FROM_POINTS = 1000
+
+#: How many built geometries are kept, the least recently used dropped first.
+KEEP_AT_MOST = 8
+
+_kept_lock = threading.Lock()
+_kept_items: OrderedDict = OrderedDict()
+
+
+def _kept(kind: str, arr: np.ndarray, build, *extra):
+    """``build()`` for a large array, kept by the array's content (and ``extra``).
+
+    A validation compares one measured outline of many vertices with the model outline of
+    every case: the measured side (its polygon and validity check, its tree of edges, its
+    points, its samples) is then built once, not once per case.  Geometry is immutable, so
+    a kept value is shared as it is; small arrays are built every time.
+    """
+    if arr.shape[0] < KEEP_FROM_POINTS:
+        return build()
+    key = (kind, arr.shape, hashlib.blake2b(np.ascontiguousarray(arr).tobytes(),
+                                            digest_size=16).digest(), *extra)
+    with _kept_lock:
+        if key in _kept_items:
+            _kept_items.move_to_end(key)
+            return _kept_items[key]
+    value = build()
+    with _kept_lock:
+        _kept_items[key] = value
+        while len(_kept_items) > KEEP_AT_MOST:
+            _kept_items.popitem(last=False)
+    return value
 
 
 def _polygon(p: np.ndarray):
@@ -21,6 +58,10 @@ def _polygon(p: np.ndarray):
     """
     if p.shape[0] < 4:  # three vertices, already closed: a segment, no area
         return shapely.MultiPolygon()
+    return _kept("polygon", p, lambda: _valid_polygon(p))
+
+
+def _valid_polygon(p: np.ndarray):
     g = shapely.polygons(p)
     if shapely.is_valid(g):
         return g
@@ -121,10 +162,11 @@ def distance_to_outline(pts: np.ndarray, poly: np.ndarray, points=None) -> np.nd
     if pts.shape[0] == 0:
         return out
     if points is None:
-        points = shapely.points(pts)
+        points = _kept("points", pts, lambda: shapely.points(pts))
     elif len(points) != pts.shape[0]:
         raise ValueError(f"{len(points)} shapely points for {pts.shape[0]} points")
-    tree = shapely.STRtree(shapely.linestrings(np.stack([poly[:-1], poly[1:]], axis=1)))
+    tree = _kept("edges", poly, lambda: shapely.STRtree(
+        shapely.linestrings(np.stack([poly[:-1], poly[1:]], axis=1))))
     (i, _), d = tree.query_nearest(points, return_distance=True, all_matches=False)
     out[i] = d
     return out
@@ -166,8 +208,10 @@ def hausdorff(a, b, spacing: float | None = None) -> float:
         spacing = per / 2000.0
     if not spacing > 0:
         raise ValueError("spacing must be positive")
-    da = distance_to_outline(_samples(pa, spacing), pb).max()
-    db = distance_to_outline(_samples(pb, spacing), pa).max()
+    sa = _kept("samples", pa, lambda: _samples(pa, spacing), float(spacing))
+    sb = _kept("samples", pb, lambda: _samples(pb, spacing), float(spacing))
+    da = distance_to_outline(sa, pb).max()
+    db = distance_to_outline(sb, pa).max()
     return float(max(da, db))
 
 

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from slumplab.validation.agreement import hausdorff, polygon_iou
+from slumplab.validation.agreement import distance_to_outline, hausdorff, polygon_iou
 from slumplab.validation.metrics import (
     DepositMetrics, default_edge_threshold, edge_sensitivity, field_metrics, front_rmse,
     lab_metrics, model_perimeter, perimeter_metrics, polygon_area, profile_rmse,
@@ -437,3 +437,27 @@ def test_front_residuals_follow_the_model_front_row_by_row():
     assert front_rmse(model, lab) == pytest.approx(
         math.sqrt(np.mean(want[[0, 1, 2, 4]] ** 2)), abs=1e-15)
     assert np.all(np.isnan(front_residuals(np.full((2, 2), np.nan), lab)))
+
+
+def _square(x0, x1, y0, y1, per_side=1000):
+    t = np.linspace(0.0, 1.0, per_side, endpoint=False)
+    return np.vstack([np.column_stack([x0 + (x1 - x0) * t, np.full_like(t, y0)]),
+                      np.column_stack([np.full_like(t, x1), y0 + (y1 - y0) * t]),
+                      np.column_stack([x1 - (x1 - x0) * t, np.full_like(t, y1)]),
+                      np.column_stack([np.full_like(t, x0), y1 - (y1 - y0) * t])])
+
+
+def test_a_large_outline_changed_in_place_is_measured_anew():
+    """What is built from a large measured outline is kept between cases by its content,
+    never by the array object: an array changed in place gives the new values."""
+    lab = _square(0.0, 1.0, 0.0, 1.0)                   # 4000 vertices
+    half = _square(0.0, 0.5, 0.0, 1.0, per_side=10)
+    assert polygon_iou(half, lab) == pytest.approx(0.5, rel=1e-12)
+    assert hausdorff(half, lab) == pytest.approx(0.5, rel=1e-12)
+    lab[:, 0] *= 0.5                                    # now the same square as ``half``
+    assert polygon_iou(half, lab) == pytest.approx(1.0, rel=1e-12)
+    assert hausdorff(half, lab) == pytest.approx(0.0, abs=1e-12)
+    lab[:, 0] *= 4.0                                    # [0, 2] x [0, 1]
+    assert polygon_iou(half, lab) == pytest.approx(0.25, rel=1e-12)
+    assert distance_to_outline(np.array([[1.0, 0.5]]), np.vstack([lab, lab[:1]]))[0] == \
+        pytest.approx(0.5, rel=1e-12)
