@@ -22,7 +22,9 @@ increasing times.  Then each step runs in a child process of its own:
   quick --single-grid --no-cache``.
 
 For each it prints the wall time [s] of the child, the time of the work itself without
-the imports [s], and the child's peak resident memory (``resource.getrusage``, the larger
+the imports [s], the CPU time of the child and its own children (user and system, imports
+included) [s], which contention on a shared machine inflates less than the wall times,
+and the child's peak resident memory (``resource.getrusage``, the larger
 of the process and its own children) [MiB].  A step that runs past ``--timeout`` seconds is
 stopped and reported as unfinished; the next steps still run (``validate`` and
 ``calibrate`` need ``ingest``).
@@ -51,9 +53,11 @@ CHILD = textwrap.dedent('''
     t0 = time.perf_counter()
     {body}
     work = time.perf_counter() - t0
-    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    print("BENCH " + json.dumps({{"work_s": work, "peak_kib": max(own, kids),
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+    print("BENCH " + json.dumps({{"work_s": work, "cpu_s": cpu,
+                                 "peak_kib": max(me.ru_maxrss, kids.ru_maxrss),
                                  "extra": extra}}))
 ''')
 
@@ -200,6 +204,7 @@ def main(argv=None) -> int:
             extra = {k: (round(v, 3) if isinstance(v, float) and math.isfinite(v) else v)
                      for k, v in r["extra"].items()}
             print(f"{name:10s} wall {r['wall_s']:7.1f} s  work {r['work_s']:7.1f} s  "
+                  f"cpu {r['cpu_s']:7.1f} s  "
                   f"peak {r['peak_kib'] / 1024:7.0f} MiB  {extra}", flush=True)
             if extra.get("exit") not in (None, 0, 1):  # 1: a gated comparison failed
                 print(textwrap.indent(r["stderr"], "    "), flush=True)
