@@ -163,10 +163,12 @@ def test_grid_check_measures_the_grid_bias(tmp_path, cache):
                     resolution=QUICK, cache_dir=cache, check_grid=True)["coulomb"]
     g = res["grid_check"]
     assert g["resolution"]["dx_m"] == pytest.approx(5e-3)
-    coarse, fine = res["parameters"]["delta"], g["parameters"]["delta"]
+    # the reported fit is the refit at dx/2; the fit at dx is kept beside it
+    coarse, fine = res["parameters_at_dx"]["delta"], g["parameters"]["delta"]
+    assert res["parameters"]["delta"] == fine
     assert abs(fine - 29.0) < abs(coarse - 29.0)
     assert g["shift"]["delta"] == pytest.approx(fine - coarse)
-    said = any("does not cover the grid's bias" in m for m in res["messages"])
+    said = any("more than the profile interval" in m for m in res["messages"])
     assert said == g["exceeds_ci"]["delta"]
     print(f"\n5 mm twin (delta = 29): fit at 10 mm {coarse:.2f} deg {res['ci95']['delta']}, "
           f"refit at 5 mm {fine:.2f} deg")
