@@ -138,7 +138,9 @@ class MuI:
 #: Pouliquen & Forterre (2002), glass beads of diameter 0.5 mm on a rough bed of the same
 #: beads: delta_1 = 21 deg, delta_2 = 30.7 deg, delta_3 = 22.2 deg, beta = 0.136 and
 #: L = 0.65 mm (their fit of Pouliquen's 1999 h_stop and h_start curves), with the exponent
-#: gamma = 1e-3 of the law's intermediate branch.
+#: gamma = 1e-3 of the law's intermediate branch.  The values are those that codes and
+#: documentation citing the paper quote (the OpenFOAM avalanche module among them); they
+#: have not been read off the paper itself here.
 PF2002_GLASS_BEADS = {"delta_1": math.radians(21.0), "delta_2": math.radians(30.7),
                       "delta_3": math.radians(22.2), "beta": 0.136, "L": 0.65e-3,
                       "gamma": 1e-3}
