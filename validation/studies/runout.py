@@ -24,8 +24,9 @@ The parameters are fixed beforehand from the sources, never fitted here:
   instead of falling to ``tan delta_s``.  What the length scale changes is therefore the
   static branch alone.
 * ``pf_glass_beads``: Pouliquen & Forterre's (2002) own fit for 0.5 mm glass beads on a
-  rough bed of the same beads, as published (delta_1 = 21 deg, delta_2 = 30.7 deg,
-  delta_3 = 22.2 deg, beta = 0.136, L = 0.65 mm; :data:`model.scene.PF2002_GLASS_BEADS`):
+  rough bed of the same beads, as codes citing that paper quote it (delta_1 = 21 deg,
+  delta_2 = 30.7 deg, delta_3 = 22.2 deg, beta = 0.136, L = 0.65 mm;
+  :data:`model.scene.PF2002_GLASS_BEADS`):
   a length scale six times the one above, and their hysteresis.  Their bed is not the
   paper's wooden plane nor their beads its 100 um ballotini: a measured length scale, to
   see what a larger one does, not a model of the paper's experiments.
