@@ -23,8 +23,8 @@ from .arrest import NoArrestWarning, no_arrest_reason, warn_if_no_arrest  # noqa
 from .solver import STATUSES, SimulationResult, compile_kernels, compile_variants, simulate  # noqa: E402
 
 __all__ = [
-    "CFL_LIMIT", "Box", "Cone", "Coulomb", "Cylinder", "Frictionless", "MuI", "Outputs", "PouliquenForterre",
-    "Scene", "cylinder_height", "paper_scene", "STATUSES", "SimulationResult",
+    "CFL_LIMIT", "Box", "Cone", "Coulomb", "Cylinder", "Frictionless", "MuI", "Outputs",
+    "PouliquenForterre", "Scene", "cylinder_height", "paper_scene", "STATUSES", "SimulationResult",
     "compile_kernels", "compile_variants", "simulate", "NoArrestWarning", "no_arrest_reason",
     "warn_if_no_arrest",
 ]

@@ -179,8 +179,9 @@ def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
 
     A frictionless scene runs the Coulomb kernel (with mu = 0), and the Coulomb kernel takes
     shape factors at run time, so ``gamma`` is True only for mu(I) or Pouliquen-Forterre with
-    some shape factor other than 1: the effects that cost run time when compiled in are specialised, the
-    others are not (the same bits as fully specialised kernels; see docs/performance.md).
+    some shape factor other than 1: the effects that cost run time when compiled in are
+    specialised, the others are not (the same bits as fully specialised kernels; see
+    docs/performance.md).
     """
     fr = scene.friction
     if isinstance(fr, (Frictionless, Coulomb)):

@@ -255,8 +255,8 @@ class SceneRequest:
         Option name -> value: quantities as text (``"10 deg"``) or pint quantities, the grid
         as integers, ``cfl`` and ``i0`` as bare numbers, ``friction`` a name in
         :data:`FRICTIONS` or a :class:`model.Coulomb` / :class:`model.MuI` /
-        :class:`model.PouliquenForterre` / :class:`model.Frictionless`.  Missing options take :data:`PAPER_DEFAULTS`
-        (listed by :attr:`defaults_used`).
+        :class:`model.PouliquenForterre` / :class:`model.Frictionless`.  Missing options
+        take :data:`PAPER_DEFAULTS` (listed by :attr:`defaults_used`).
     cli : bool
         Name options as command-line flags (``--r0``) in messages, else as keywords.
     """

@@ -109,7 +109,8 @@ def face_of(hm, um, vm, hl, ul, vl, cl, hr, ur, vr, cr, hp, up, vp, gp, gam_n, g
             mus, inv_dx, hdry, hthin, p):
     """:func:`face` between cells l and r, given in the face's frame (normal, tangential
     velocity, sound speed) with their outer neighbours m and p (read at second order);
-    ``p`` holds the scene's floats (:class:`Params`; read by the Pouliquen-Forterre hold test only)."""
+    ``p`` holds the scene's floats (:class:`Params`; read by the Pouliquen-Forterre hold
+    test only)."""
     if ORDER == 1:
         return face(hl, ul, vl, hr, ur, vr, hl, ul, vl, cl, hr, ur, vr, cr, gp, gam_n, gam_t,
                     drive, mus, inv_dx, hdry, hthin, p)

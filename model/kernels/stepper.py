@@ -7,9 +7,10 @@ step kernel it calls, specialised at compile time on:
   Coulomb friction, no depth-dependent threshold but under Pouliquen-Forterre.  A
   frictionless scene runs the Coulomb kernel with ``mu = 0``, which skips the friction
   and the held faces at run time;
-* for mu(I) and Pouliquen-Forterre, whether any shape factor differs from 1: no Gamma arithmetic otherwise.  The
-  Coulomb kernel always takes shape factors at run time: a face whose factors differ from
-  1 calls a Riemann-solver clone with them, every other face the plug-flow clone;
+* for mu(I) and Pouliquen-Forterre, whether any shape factor differs from 1: no Gamma
+  arithmetic otherwise.  The Coulomb kernel always takes shape factors at run time: a face
+  whose factors differ from 1 calls a Riemann-solver clone with them, every other face the
+  plug-flow clone;
 * the Riemann solver (HLLC or HLL);
 * the order (1: cell values at the faces; 2: MUSCL reconstruction and Heun's method).
 

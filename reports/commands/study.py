@@ -106,8 +106,9 @@ def register(subparsers) -> None:
                     "and Pouliquen-Forterre (the same angles, beta 0.136, L = 2.5 beta d / "
                     "I0: the mu(I) flowing branch with a depth-dependent static branch) and "
                     "Pouliquen-Forterre with Pouliquen & Forterre's 2002 glass beads (21, "
-                    "30.7, 22.2 deg, L 0.65 mm) on a ladder of cell sizes; report the one-grain x_d, x_up, y_inf and h_inf, "
-                    "their changes and observed order, whether the one-grain x_d converged, "
+                    "30.7, 22.2 deg, L 0.65 mm) on a ladder of cell sizes; report the "
+                    "one-grain x_d, x_up, y_inf and h_inf, their changes and observed order, "
+                    "whether the one-grain x_d converged, "
                     "and, at the paper's 2.5 mm grid, how much of the paper's 10-20 % "
                     "(1.5 kg) and 20-35 % (2.5 kg) runout overestimate the length scale "
                     "removes.")
@@ -428,26 +429,71 @@ def _runout_spacings(args) -> list[float]:
     return out
 
 
+#: Largest ``--rows`` file read [bytes], and its deepest nesting (a study's runout.json is
+#: a few hundred kilobytes, nested five deep).
+ROWS_MAX_BYTES = 64 * 1024**2
+ROWS_MAX_DEPTH = 32
+#: The numeric fields of a runout-study row (``RunoutRow``); None (a NaN when it was
+#: written) reads as NaN.
+ROW_NUMBERS = ("mass_kg", "slope_deg", "dx_m", "wall_time_s", "steps", "mass_relative_error",
+               "x_d", "x_up", "y_inf", "h_inf", "x_d_1mm")
+
+
 def _read_rows(path: str) -> list[dict]:
-    """Rows of an earlier runout study: its runout.json, or one JSON row per line."""
+    """Rows of an earlier runout study: its runout.json, or one JSON row per line.
+
+    At most :data:`ROWS_MAX_BYTES` and :data:`ROWS_MAX_DEPTH` deep; each row must name its
+    case, law and status (text), its order (1 or 2) and the numbers of
+    :data:`ROW_NUMBERS`, so that a file of the wrong shape is a usage error before any run.
+    """
+    from slumplab.labdata.safeio import depth_within
+
+    shown = echo(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            raw = f.read(ROWS_MAX_BYTES + 1)
+        if len(raw) > ROWS_MAX_BYTES:
+            raise UsageError(f"--rows {shown}: larger than {ROWS_MAX_BYTES} bytes")
+        text = raw.decode("utf-8")
     except OSError as exc:
-        raise UsageError(f"--rows: cannot read {echo(path)}: {exc.strerror or exc}") from None
+        raise UsageError(f"--rows: cannot read {shown}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"--rows {shown}: not UTF-8 text") from None
     try:
-        data = json.loads(text)
-        rows = data["rows"] if isinstance(data, dict) else data
-    except (json.JSONDecodeError, KeyError, TypeError):
         try:
-            rows = [json.loads(line) for line in text.splitlines() if line.strip()]
-        except json.JSONDecodeError as exc:
-            raise UsageError(f"--rows: {echo(path)} is neither a runout.json nor JSON lines "
-                             f"of rows ({exc})") from None
-    need = {"case", "law", "dx_m", "order", "status", "x_d"}
+            data = json.loads(text)
+            rows = data["rows"] if isinstance(data, dict) else data
+        except (json.JSONDecodeError, KeyError, TypeError):
+            try:
+                rows = [json.loads(line) for line in text.splitlines() if line.strip()]
+            except json.JSONDecodeError as exc:
+                raise UsageError(f"--rows: {shown} is neither a runout.json nor JSON lines "
+                                 f"of rows ({exc})") from None
+    except RecursionError:
+        raise UsageError(f"--rows {shown}: nested more than {ROWS_MAX_DEPTH} deep") from None
+    if not depth_within(rows, ROWS_MAX_DEPTH):
+        raise UsageError(f"--rows {shown}: nested more than {ROWS_MAX_DEPTH} deep")
+    need = {"case", "law", "order", "status", *ROW_NUMBERS}
     if not isinstance(rows, list) or not all(isinstance(r, dict) and need <= set(r)
                                              for r in rows):
-        raise UsageError(f"--rows: {echo(path)} holds no runout-study rows (each needs "
+        raise UsageError(f"--rows: {shown} holds no runout-study rows (each needs "
                          + ", ".join(sorted(need)) + ")")
+    for k, r in enumerate(rows, start=1):
+        bad = [n for n in ("case", "law", "status") if not isinstance(r[n], str)]
+        if not (isinstance(r["order"], int) and not isinstance(r["order"], bool)
+                and r["order"] in (1, 2)):
+            bad.append("order")
+        for n in ROW_NUMBERS:
+            v = r[n]
+            if v is None:
+                r[n] = math.nan
+            elif isinstance(v, bool) or not isinstance(v, (int, float)):
+                bad.append(n)
+        if not bad and not (math.isfinite(r["dx_m"]) and r["dx_m"] > 0):
+            bad.append("dx_m")
+        if bad:
+            raise UsageError(f"--rows {shown}: row {k}: " + ", ".join(bad) + " of the wrong "
+                             "type or out of range")
     return rows
 
 
@@ -479,15 +525,21 @@ def run_runout(args) -> int:
     return 0
 
 
+def _times(v, k: float):
+    """``v * k``, or None where ``v`` is None (a metric a run could not give)."""
+    return None if v is None else v * k
+
+
 def _print_runout(d: dict) -> None:
     info = d["info"]
     print(f"One-grain runout: {len(d['rows'])} runs, order {info['order']}, edge at one grain "
           f"({info['grain_diameter_m'] * 1e6:g} um); x_d at the 1 mm edge beside it\n")
     _print_table(["case", "law", "dx [mm]", "status", "x_d [cm]", "x_up [cm]", "y_inf [cm]",
                   "h_inf [mm]", "x_d 1mm [cm]", "wall [s]"],
-                 [[r["case"], r["law"], r["dx_m"] * 1e3, r["status"], r["x_d"] * 100,
-                   r["x_up"] * 100, r["y_inf"] * 100, r["h_inf"] * 1e3, r["x_d_1mm"] * 100,
-                   r["wall_time_s"]] for r in d["rows"]])
+                 [[r["case"], r["law"], _times(r["dx_m"], 1e3), r["status"],
+                   _times(r["x_d"], 100), _times(r["x_up"], 100), _times(r["y_inf"], 100),
+                   _times(r["h_inf"], 1e3), _times(r["x_d_1mm"], 100), r["wall_time_s"]]
+                  for r in d["rows"]])
     print("\none-grain x_d: last change (relative to the finest grid), observed order "
           "(three finest grids), converged (last change <= "
           f"{info['converged_tolerance']:.0%} and shrinking)")
@@ -500,7 +552,8 @@ def _print_runout(d: dict) -> None:
               "paper's overestimate (low, high end) that change removes")
         _print_table(["case", "x_d mu(I) [cm]", "x_d PF [cm]", "change", "share removed",
                       "1mm change", "1mm share removed"],
-                     [[o["case"], o["x_d_mu_i"] * 100, o["x_d_pf"] * 100, o["x_d_change"],
+                     [[o["case"], _times(o["x_d_mu_i"], 100), _times(o["x_d_pf"], 100),
+                       o["x_d_change"],
                        " / ".join(_fmt(v) for v in o["x_d_share_removed"]),
                        o["x_d_1mm_change"],
                        " / ".join(_fmt(v) for v in o["x_d_1mm_share_removed"])]
@@ -544,7 +597,8 @@ def runout_figure(d: dict):
     for ax, case in zip(axes, cases):
         for law, v in d["convergence"][case].items():
             c = v["x_d"]
-            ax.plot([x * 1e3 for x in c["dx_m"]], [x * 100 for x in c["values"]], "o-",
+            ax.plot([x * 1e3 for x in c["dx_m"]],
+                    [math.nan if x is None else x * 100 for x in c["values"]], "o-",
                     label=law)
         ax.set_xscale("log", base=2)
         ax.invert_xaxis()

@@ -407,3 +407,40 @@ def test_runout_rows_file_is_checked_before_any_run(tmp_path, capsys):
     f.write_text('{"rows": [{"case": "M0.5-th10"}]}', encoding="utf-8")
     got, err = _run(["study", "runout-convergence", "--rows", str(f)], capsys)
     assert got == 2 and "holds no runout-study rows" in err
+
+
+def _row(**over):
+    row = {"case": "M0.5-th10", "mass_kg": 0.5, "slope_deg": 10.0, "law": "mu_i", "dx_m": 5e-3,
+           "order": 2, "status": "arrested", "wall_time_s": 1.0, "steps": 100,
+           "mass_relative_error": 0.0, "x_d": 0.2, "x_up": 0.05, "y_inf": 0.1, "h_inf": 0.01,
+           "x_d_1mm": 0.19}
+    row.update(over)
+    return row
+
+
+@pytest.mark.parametrize("text,fragment", [
+    ("[" * 100_000 + "]" * 100_000, "nested more than"),
+    ('{"rows": ' + "[" * 40 + "1" + "]" * 40 + "}", "nested more than"),
+    (json.dumps({"rows": [_row(dx_m="5mm")]}), "row 1: dx_m"),
+    (json.dumps({"rows": [_row(order=3)]}), "row 1: order"),
+    (json.dumps({"rows": [_row(), _row(x_d=True)]}), "row 2: x_d"),
+    (json.dumps({"rows": [_row(dx_m=-1.0)]}), "row 1: dx_m"),
+    (json.dumps({"rows": [_row(law=7)]}), "row 1: law"),
+], ids=["deep", "deep-rows", "dx-text", "order-3", "bool-metric", "negative-dx", "law-int"])
+def test_runout_rows_of_the_wrong_shape_are_usage_errors(tmp_path, capsys, text, fragment):
+    f = tmp_path / "rows.json"
+    f.write_text(text, encoding="utf-8")
+    got, err = _run(["study", "runout-convergence", "--rows", str(f), "--rows-only"], capsys)
+    assert got == 2, err
+    assert fragment in err
+    assert "Traceback" not in err
+
+
+def test_runout_rows_written_with_nan_as_null_read_back(tmp_path, capsys):
+    """A saved study writes NaN as null; reading it back is not an error."""
+    f = tmp_path / "rows.json"
+    rows = [_row(dx_m=dx, x_d=v) for dx, v in ((5e-3, 0.2), (2.5e-3, None))]
+    f.write_text(json.dumps({"rows": rows}), encoding="utf-8")
+    got, err = _run(["study", "runout-convergence", "--rows", str(f), "--rows-only",
+                     "--cases", "M0.5-th10", "--laws", "mu_i", "--finest", "2.5mm"], capsys)
+    assert got == 0, err
