@@ -207,7 +207,7 @@ def kernel_parameters(scene: Scene) -> Params:
     """The floats the kernels read (:class:`model.kernels.records.Params`), SI units."""
     fr = scene.friction
     mu = mu2 = i0 = 0.0
-    law = dict.fromkeys(("mu3", "dmu", "length", "beta", "gexp"), 0.0)
+    law = {}  # the Pouliquen-Forterre fields; Params gives them 0 under the other laws
     if isinstance(fr, Coulomb):
         mu = mu2 = fr.mu
     elif isinstance(fr, MuI):

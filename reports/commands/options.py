@@ -15,8 +15,11 @@ import math
 import re
 from pathlib import Path
 
+from slumplab.labdata.safeio import depth_within
 from slumplab.labdata.schema import echo
 from slumplab.validation.cache import ENV_VAR as CACHE_ENV_VAR
+
+from ..cli import UsageError
 
 #: A whole number: an optional sign and ASCII digits.
 _INTEGER = re.compile(r"[+-]?[0-9]+", re.ASCII)
@@ -146,5 +149,66 @@ def cache_dir(args) -> Path | None:
     return default_cache_dir()
 
 
+def read_json_file(path, option: str, max_bytes: int, max_depth: int, lines: bool = False):
+    """The JSON document an option names, read whole within stated bounds, or a usage error.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    option : str
+        The option that named it (``"--study"``), put at the head of every message.
+    max_bytes : int
+        Largest file read [bytes].
+    max_depth : int
+        Deepest nesting accepted (:func:`slumplab.labdata.safeio.depth_within`); deeper
+        input is refused before and after parsing, never a RecursionError.
+    lines : bool
+        Also accept JSON lines (one document a line), returned as a list.
+
+    Returns
+    -------
+    object
+        The parsed document.
+
+    Raises
+    ------
+    UsageError
+        Unreadable, too large, not UTF-8, not JSON (nor JSON lines with ``lines``), or
+        nested too deep.
+    """
+    import json
+
+    shown = echo(str(path))
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(max_bytes + 1)
+    except OSError as exc:
+        raise UsageError(f"{option} {shown}: cannot read it: {exc.strerror or exc}") from None
+    if len(raw) > max_bytes:
+        raise UsageError(f"{option} {shown}: larger than {max_bytes} bytes")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise UsageError(f"{option} {shown}: not UTF-8 text") from None
+    try:
+        try:
+            data = json.loads(text)
+        except ValueError as exc:
+            if not lines:
+                raise UsageError(f"{option} {shown}: {echo(str(exc))}") from None
+            try:
+                data = [json.loads(line) for line in text.splitlines() if line.strip()]
+            except ValueError as exc2:
+                raise UsageError(f"{option} {shown}: neither JSON nor JSON lines "
+                                 f"({echo(str(exc2))})") from None
+    except RecursionError:
+        raise UsageError(f"{option} {shown}: nested more than {max_depth} deep") from None
+    if not depth_within(data, max_depth):
+        raise UsageError(f"{option} {shown}: nested more than {max_depth} deep")
+    return data
+
+
 __all__ = ["parse_number", "Number", "NumberList", "INTEGER", "REAL", "RESOLUTION_HELP",
-           "friction_choice", "add_cache_options", "add_order_option", "cache_dir"]
+           "friction_choice", "add_cache_options", "add_order_option", "cache_dir",
+           "read_json_file"]

@@ -29,7 +29,7 @@ from slumplab.validation.jsonready import json_ready
 
 from ..cli import UsageError
 from ..outdir import OutputFolderError, prepare_output, staged_folder
-from .options import INTEGER, parse_number
+from .options import INTEGER, parse_number, read_json_file
 
 
 def register(subparsers) -> None:
@@ -446,33 +446,9 @@ def _read_rows(path: str) -> list[dict]:
     case, law and status (text), its order (1 or 2) and the numbers of
     :data:`ROW_NUMBERS`, so that a file of the wrong shape is a usage error before any run.
     """
-    from slumplab.labdata.safeio import depth_within
-
     shown = echo(path)
-    try:
-        with open(path, "rb") as f:
-            raw = f.read(ROWS_MAX_BYTES + 1)
-        if len(raw) > ROWS_MAX_BYTES:
-            raise UsageError(f"--rows {shown}: larger than {ROWS_MAX_BYTES} bytes")
-        text = raw.decode("utf-8")
-    except OSError as exc:
-        raise UsageError(f"--rows: cannot read {shown}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise UsageError(f"--rows {shown}: not UTF-8 text") from None
-    try:
-        try:
-            data = json.loads(text)
-            rows = data["rows"] if isinstance(data, dict) else data
-        except (json.JSONDecodeError, KeyError, TypeError):
-            try:
-                rows = [json.loads(line) for line in text.splitlines() if line.strip()]
-            except json.JSONDecodeError as exc:
-                raise UsageError(f"--rows: {shown} is neither a runout.json nor JSON lines "
-                                 f"of rows ({exc})") from None
-    except RecursionError:
-        raise UsageError(f"--rows {shown}: nested more than {ROWS_MAX_DEPTH} deep") from None
-    if not depth_within(rows, ROWS_MAX_DEPTH):
-        raise UsageError(f"--rows {shown}: nested more than {ROWS_MAX_DEPTH} deep")
+    data = read_json_file(path, "--rows", ROWS_MAX_BYTES, ROWS_MAX_DEPTH, lines=True)
+    rows = data.get("rows") if isinstance(data, dict) else data
     need = {"case", "law", "order", "status", *ROW_NUMBERS}
     if not isinstance(rows, list) or not all(isinstance(r, dict) and need <= set(r)
                                              for r in rows):

@@ -20,13 +20,13 @@ import sys
 import time
 from pathlib import Path
 
-from slumplab.labdata.safeio import depth_within
 from slumplab.labdata.schema import echo
 from slumplab.labdata.store import ENV_VAR, StoreError, open_store
 from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
-from .options import INTEGER, REAL, RESOLUTION_HELP, add_cache_options, add_order_option, cache_dir
+from .options import (INTEGER, REAL, RESOLUTION_HELP, add_cache_options, add_order_option,
+                      cache_dir, read_json_file)
 from ..outdir import MARKER, OutputFolderError, prepare_output, staged_folder
 
 DEFAULT_OUT_ROOT = Path("slumplab-out")
@@ -274,19 +274,7 @@ def _studies(paths):
     cost = stability = None
     for path in paths:
         shown = echo(path)
-        try:
-            with open(path, "rb") as f:
-                raw = f.read(STUDY_MAX_BYTES + 1)
-            if len(raw) > STUDY_MAX_BYTES:
-                raise UsageError(f"--study {shown}: larger than {STUDY_MAX_BYTES} bytes")
-            data = json.loads(raw.decode("utf-8"))
-        except RecursionError:
-            raise UsageError(f"--study {shown}: nested more than {STUDY_MAX_DEPTH} "
-                             "deep") from None
-        except (OSError, UnicodeDecodeError, ValueError) as exc:
-            raise UsageError(f"--study {shown}: {echo(str(exc))}") from None
-        if not depth_within(data, STUDY_MAX_DEPTH):
-            raise UsageError(f"--study {shown}: nested more than {STUDY_MAX_DEPTH} deep")
+        data = read_json_file(path, "--study", STUDY_MAX_BYTES, STUDY_MAX_DEPTH)
         if isinstance(data, dict) and "all_clean" in data:
             stability, build, what = data, stability_study_section, "stability"
         elif isinstance(data, dict) and "cheapest" in data and "rows" in data:
