@@ -376,7 +376,8 @@ SCHEMES = ("hllc", "hll")
 #: The plane the material moves on (see :class:`Scene`).
 PLANES = ("open", "bounded")
 #: Default limit of an open plane's grid [cells]: about 0.4 GB of state at first order
-#: (6 float64 fields, 48 bytes per cell; 72 at order 2), plus a copy while growing.
+#: (6 float64 fields, 48 bytes per cell; 72 under Heun's method at order 2), plus a copy
+#: while growing.
 MAX_CELLS = 8_000_000
 #: Cells an open plane's grid keeps between the releases and its edges [cells]; the solver
 #: pads the initial grid and grows it by this margin (``model.solver.GROW_MARGIN``, which
@@ -387,6 +388,8 @@ OPEN_PLANE_MARGIN = 8
 GROWTH_COPIES = 2
 #: Spatial/temporal orders of accuracy the solver offers (see :class:`Scene`).
 ORDERS = (1, 2)
+#: Time stepping of the second-order scheme (see :class:`Scene`).
+STEPPINGS = ("heun", "hancock")
 
 
 @dataclass(frozen=True)
@@ -424,7 +427,13 @@ class Scene:
     order : int
         1: first-order Godunov (the paper's scheme); 2: MUSCL reconstruction of (h, u, v)
         with minmod slopes (zero next to a dry cell, so fronts stay sharp and depths
-        non-negative) and Heun's method (SSP-RK2).  Values in :data:`ORDERS`.
+        non-negative), advanced in time by ``stepping``.  Values in :data:`ORDERS`.
+    stepping : str
+        Time stepping at order 2: "heun" (default), Heun's method (SSP-RK2: two flux
+        evaluations per step, source and friction once, on their average), or "hancock",
+        MUSCL-Hancock (the face states advanced by half a step in primitive form, then one
+        flux evaluation per step; about half the work).  Order 1 takes "heun" only (it has
+        one stage either way).  Values in :data:`STEPPINGS`.
     active_window : bool
         Step only the bounding box of the material plus a margin (True) or every cell.
     stop_on_arrest : bool
@@ -466,6 +475,7 @@ class Scene:
     dry_fraction: float = 1e-10
     scheme: str = "hllc"
     order: int = 1
+    stepping: str = "heun"
     active_window: bool = True
     stop_on_arrest: bool = True
     stop_on_outflow: bool = True
@@ -506,6 +516,10 @@ class Scene:
             problems.append(f"scheme must be one of {SCHEMES}, got {show(self.scheme)}")
         if self.order not in ORDERS:
             problems.append(f"order must be one of {ORDERS}, got {show(self.order)}")
+        if self.stepping not in STEPPINGS:
+            problems.append(f"stepping must be one of {STEPPINGS}, got {show(self.stepping)}")
+        elif self.stepping == "hancock" and self.order != 2:
+            problems.append("stepping='hancock' is a second-order scheme: it needs order=2")
         gam = self.gamma
         if not isinstance(gam, (tuple, list)) or len(gam) != 3:
             problems.append(f"gamma must be three shape factors >= 1, got {show(gam)}")
@@ -531,11 +545,12 @@ class Scene:
         """Memory of one cell of the run's grid [bytes]: the one place the solver's
         per-cell need is stated.
 
-        Six float64 fields (depth and momenta, now and next), three more for the
-        second-order scheme's intermediate stage, one for rasterising the releases, one
+        Six float64 fields (depth and momenta, now and next), three more for Heun's
+        intermediate stage at order 2, one for rasterising the releases, one
         per requested snapshot, and a byte of dry-cell mask.
         """
-        n_fields = 6 + (3 if self.order == 2 else 0) + 1 + len(self.outputs.snapshot_times)
+        stage = self.order == 2 and self.stepping == "heun"
+        n_fields = 6 + (3 if stage else 0) + 1 + len(self.outputs.snapshot_times)
         return 8 * n_fields + 1
 
     def initial_shape(self) -> tuple[int, int]:

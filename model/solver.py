@@ -174,33 +174,37 @@ class SimulationResult:
         return to_xarray(self, snapshots=snapshots, front=front)
 
 
-def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int]:
-    """The compile-time specialisation a scene calls for: (friction, gamma, hllc, order).
+def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int, bool]:
+    """The compile-time specialisation a scene calls for: (friction, gamma, hllc, order,
+    hancock).
 
     A frictionless scene runs the Coulomb kernel (with mu = 0), and the Coulomb kernel takes
     shape factors at run time, so ``gamma`` is True only for mu(I) or Pouliquen-Forterre with
     some shape factor other than 1: the effects that cost run time when compiled in are
     specialised, the others are not (the same bits as fully specialised kernels; see
-    docs/performance.md).
+    docs/performance.md).  ``hancock``: order 2 stepped by MUSCL-Hancock, not Heun.
     """
     fr = scene.friction
+    hllc = scene.scheme == "hllc"
+    hancock = scene.stepping == "hancock"
     if isinstance(fr, (Frictionless, Coulomb)):
-        return (ks.COULOMB, False, scene.scheme == "hllc", scene.order)
+        return (ks.COULOMB, False, hllc, scene.order, hancock)
     if isinstance(fr, MuI):
-        return (ks.MU_I, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc",
-                scene.order)
-    if isinstance(fr, PouliquenForterre):
-        return (ks.POULIQUEN, any(g != 1.0 for g in scene.gamma), scene.scheme == "hllc",
-                scene.order)
-    raise TypeError(fr)  # pragma: no cover - Scene validates
+        kind = ks.MU_I
+    elif isinstance(fr, PouliquenForterre):
+        kind = ks.POULIQUEN
+    else:  # pragma: no cover - Scene validates
+        raise TypeError(fr)
+    return (kind, any(g != 1.0 for g in scene.gamma), hllc, scene.order, hancock)
 
 
-def variant_name(flags: tuple[int, bool, bool, int]) -> str:
+def variant_name(flags: tuple[int, bool, bool, int, bool]) -> str:
     """A readable name of a kernel variant, e.g. ``"coulomb-hllc-o1"``, ``"mui-gamma-hll-o2"``,
-    ``"pf-hllc-o2"``."""
-    kind, gamma, hllc, order = flags
+    ``"pf-hllc-o2"``, ``"mui-hllc-o2-hancock"``."""
+    kind, gamma, hllc, order, hancock = flags
     law = {ks.COULOMB: "coulomb", ks.MU_I: "mui", ks.POULIQUEN: "pf"}[kind]
-    return f"{law}{'-gamma' if gamma else ''}-{'hllc' if hllc else 'hll'}-o{order}"
+    return (f"{law}{'-gamma' if gamma else ''}-{'hllc' if hllc else 'hll'}-o{order}"
+            f"{'-hancock' if hancock else ''}")
 
 
 def kernel_parameters(scene: Scene) -> Params:
@@ -464,7 +468,8 @@ def _grow(grid: _Grid, scene: Scene, recorder: "_Recorder", nfront: int) -> _End
         return _End(DOMAIN_LIMIT, limit_reason=(
             f"the open plane's grid would grow from {h.shape[0]} x {h.shape[1]} to "
             f"{shape[0]} x {shape[1]} cells, over max_cells = {scene.max_cells} (raise "
-            f"Scene.max_cells; 48 bytes per cell at order 1, 72 at order 2)"))
+            f"Scene.max_cells; 48 bytes per cell at order 1 and under MUSCL-Hancock, "
+            f"72 under Heun at order 2)"))
     if shape == h.shape:
         return None
     at = (sides[0], sides[2])

@@ -2,6 +2,7 @@
 
 usage: python tools/converged_refs.py OUT [--dx 10mm,5mm,...] [--orders 1,2]
                                           [--cases ID/SET,...] [--threads T]
+                                          [--stepping heun|hancock]
 
 A developer's tool, not part of the package or of the tests: it makes the fine-grid
 reference solutions that the grid-convergence, edge and coverage studies of the converged
@@ -80,6 +81,9 @@ def main(argv=None) -> int:
     ap.add_argument("--orders", default="1,2")
     ap.add_argument("--cases", default=",".join(DEFAULT_CASES))
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--stepping", choices=("heun", "hancock"), default="heun",
+                    help="time stepping of the order-2 runs (give its ladder a folder of "
+                         "its own: the file names record the order only)")
     args = ap.parse_args(argv)
 
     from slumplab.model import simulate
@@ -98,7 +102,8 @@ def main(argv=None) -> int:
                 if os.path.exists(path):
                     continue
                 c = replace(case, resolution=Resolution("ref", dx))
-                scene = replace(c.scene(), order=order)
+                scene = replace(c.scene(), order=order,
+                                stepping=args.stepping if order == 2 else "heun")
                 t0 = time.perf_counter()
                 res = simulate(scene)
                 wall = time.perf_counter() - t0

@@ -1,6 +1,6 @@
 """Time this tree's compiled kernels against those of another git revision, in one process.
 
-usage: python tools/kernel_ab.py REV [--reps N] [--threads T] [--cases a,b,...]
+usage: python tools/kernel_ab.py REV [--reps N] [--threads T] [--cases a,b,...] [--order N]
 
 A developer's benchmark, not part of the package or of the tests.  The kernel modules
 (``model/kernels/*.py``) of REV are read with ``git show`` into a temporary package and
@@ -91,13 +91,13 @@ def positional(run):
     return call
 
 
-def cases() -> dict:
+def cases(order: int = 1) -> dict:
     """The scenes timed: the bench's two paper cases, its wet grid (60 steps) and a Coulomb
-    case with shape factors (Gamma = 1.25, 1, 1.25)."""
+    case with shape factors (Gamma = 1.25, 1, 1.25), all at ``order``."""
     out = dict(bench_cases())
     out["wet"] = wet_scene().with_(max_steps=60)
     out["coulomb_gamma"] = out["coulomb_30"].with_(gamma=(1.25, 1.0, 1.25))
-    return out
+    return {name: sc.with_(order=order) for name, sc in out.items()}
 
 
 def main(argv=None) -> int:
@@ -106,11 +106,12 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=30)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--cases", default=None, help="comma-separated subset of the cases")
+    ap.add_argument("--order", type=int, choices=(1, 2), default=1)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     set_numba_threads(args.threads)
     old = old_kernels(args.rev)
-    scenes = cases()
+    scenes = cases(args.order)
     if args.cases:
         scenes = {k: v for k, v in scenes.items() if k in args.cases.split(",")}
 
@@ -151,7 +152,7 @@ def main(argv=None) -> int:
     med = {v: {n: statistics.median(t) for n, t in d.items()} for v, d in times.items()}
     same = {n: all(np.array_equal(a, b) and np.array_equal(np.signbit(a), np.signbit(b))
                    for a, b in zip(f["old"], f["new"])) for n, f in finals.items()}
-    out = {"rev": args.rev, "reps": args.reps, "threads": args.threads,
+    out = {"rev": args.rev, "reps": args.reps, "threads": args.threads, "order": args.order,
            "same_final_state": same,
            "median_s": med,
            "min_s": {v: {n: min(t) for n, t in d.items()} for v, d in times.items()},
@@ -163,7 +164,7 @@ def main(argv=None) -> int:
         print(json.dumps(out, indent=1))
         return 0
     print(f"kernels of this tree against {args.rev}: median of {args.reps} interleaved runs "
-          f"on {args.threads} thread(s) [ms]")
+          f"on {args.threads} thread(s), order {args.order} [ms]")
     for v in versions:
         print(f"  {v:10s} " + "  ".join(f"{n} {med[v][n] * 1e3:7.1f}" for n in scenes))
     for v in ("new", "old-again"):

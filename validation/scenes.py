@@ -20,7 +20,7 @@ from slumplab.labdata.safetoml import TOMLError, load_toml
 from slumplab.model import (CFL_LIMIT, Coulomb, Frictionless, MuI, PouliquenForterre, Scene,
                             cylinder_height, paper_scene, warn_if_no_arrest)
 from slumplab.model.scene import (GROWTH_COPIES, MAX_DEPTH, MAX_GRAIN, MEMORY_LIMIT_BYTES,
-                                  MIN_LENGTH, ORDERS)
+                                  MIN_LENGTH, ORDERS, STEPPINGS)
 
 from .units import parse_quantity_of
 from .units import si
@@ -53,6 +53,7 @@ PAPER_DEFAULTS = {
     "t_max": "30 s",
     "cfl": 0.45,
     "order": 1,
+    "stepping": "heun",
 }
 
 #: option -> (SI unit, whose kind the value must have; an example unit for hints)
@@ -101,7 +102,7 @@ def friction_name(text: str) -> str:
 
 #: options that describe the grid and the run, not the release (their defaults are not
 #: reported as "filled from the paper" by :attr:`SceneRequest.release_defaults_used`)
-_NUMERICAL = ("dx", "nx", "ny", "t_max", "cfl", "order")
+_NUMERICAL = ("dx", "nx", "ny", "t_max", "cfl", "order", "stepping")
 
 
 class SceneInputError(ValueError):
@@ -377,6 +378,14 @@ class SceneRequest:
             raise SceneInputError(f"{flag('order', cli)} must be one of "
                                   f"{', '.join(map(str, ORDERS))}, got {o['order']!r}")
         scene_fields.setdefault("order", int(order))
+        stepping = str(o["stepping"]).strip().lower()
+        if stepping not in STEPPINGS:
+            raise SceneInputError(f"{flag('stepping', cli)} must be one of "
+                                  f"{', '.join(STEPPINGS)}, got {o['stepping']!r}")
+        if stepping == "hancock" and scene_fields["order"] != 2:
+            raise SceneInputError(f"{flag('stepping', cli)} hancock is a second-order scheme: "
+                                  f"it needs {flag('order', cli)} 2")
+        scene_fields.setdefault("stepping", stepping)
         try:
             scene = paper_scene(
                 h0, slope, friction, r0=r0,

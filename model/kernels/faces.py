@@ -1,16 +1,18 @@
 """Face fluxes of the stepper: closed and held faces, MUSCL face states (compiled, pure).
 
-:func:`face_of` is what the step kernel calls for every x- and y-face: at order 1 the
-cells' own values meet at the face, at order 2 minmod-limited slopes of (h, u, v)
-reconstruct them (first order next to a dry cell).  The flux itself is the Riemann
-solver's (:func:`model.kernels.riemann.face_flux_c`).
+:func:`face` is what the step kernel calls for every x- and y-face: at order 1 with the
+cells' own values as the face states, at order 2 with the states :func:`reconstruct_row`
+made from minmod-limited slopes of (h, u, v) (first order next to a dry cell), advanced
+by half a step under MUSCL-Hancock.  The flux itself is the Riemann solver's
+(:func:`model.kernels.riemann.face_flux_c`).
 
 The functions are templates (:mod:`model.kernels.variants`) reading the compile-time
 switches as globals: ``HOLD`` (friction is certain, as under mu(I): every face may be
 held; otherwise a face is held only where ``mus > 0``, so that the Coulomb kernel with
 ``mu = 0`` is frictionless), ``GAM`` (shape factors handled: a face where one differs
 from 1 takes the Riemann solver's clone with shape factors, ``face_flux_gam``, every other
-face the plug-flow clone ``face_flux_c``) and ``ORDER`` (1 or 2).
+face the plug-flow clone ``face_flux_c``), ``ORDER`` (1 or 2) and ``HANCOCK`` (order 2
+stepped by MUSCL-Hancock).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ FRIC = COULOMB
 HOLD = True
 GAM = False
 ORDER = 1
+HANCOCK = False
 
 
 @template(FACES_TEMPLATES)
@@ -105,19 +108,88 @@ def half_slopes(hm, um, vm, h0, u0, v0, hp, up, vp, hdry):
 
 
 @template(FACES_TEMPLATES)
-def face_of(hm, um, vm, hl, ul, vl, cl, hr, ur, vr, cr, hp, up, vp, gp, gam_n, gam_t, drive,
-            mus, inv_dx, hdry, hthin, p):
-    """:func:`face` between cells l and r, given in the face's frame (normal, tangential
-    velocity, sound speed) with their outer neighbours m and p (read at second order);
-    ``p`` holds the scene's floats (:class:`Params`; read by the Pouliquen-Forterre hold
-    test only)."""
-    if ORDER == 1:
-        return face(hl, ul, vl, hr, ur, vr, hl, ul, vl, cl, hr, ur, vr, cr, gp, gam_n, gam_t,
-                    drive, mus, inv_dx, hdry, hthin, p)
-    dhl, dul, dvl = half_slopes(hm, um, vm, hl, ul, vl, hr, ur, vr, hdry)
-    dhr, dur, dvr = half_slopes(hl, ul, vl, hr, ur, vr, hp, up, vp, hdry)
-    fl = hl + dhl
-    fr = hr - dhr
-    return face(hl, ul, vl, hr, ur, vr, fl, ul + dul, vl + dvl, math.sqrt(gp * fl),
-                fr, ur - dur, vr - dvr, math.sqrt(gp * fr), gp, gam_n, gam_t, drive, mus,
-                inv_dx, hdry, hthin, p)
+def reconstruct_row(h, pm, pc, pn, im, ic, ip, j0, j1, gp, hdry, r, out):
+    """MUSCL face states of the cells of row ``ic``, columns ``j0 - 1`` .. ``j1``.
+
+    ``pm``, ``pc``, ``pn`` are the primitives (u, v, c) of the rows ``im``, ``ic`` and
+    ``ip`` below, at and above it (ghost rows and columns copy the edge ones, so indices
+    are clamped to the grid).  Column ``j`` goes to ``out[:, j + 1]`` (a ghost column to
+    0 or ``ny + 1``), 16 values: the states at the cell's +x, -x, +y and -y faces, each as
+    (depth [m], normal velocity, tangential velocity [m/s], sound speed [m/s]), from
+    minmod-limited slopes of (h, u, v) (:func:`half_slopes`).  Each cell's slopes are
+    computed once, not once per face: the two faces that read them see the same values.
+
+    With ``HANCOCK`` the states are advanced by half a step, ``r = dt / dx`` [s/m] (the
+    MUSCL-Hancock predictor): the shallow-layer equations in primitive form,
+    ``h_t = -(u h_x + h u_x + v h_y + h v_y)``, ``u_t = -(u u_x + v u_y + g' h_x)``,
+    ``v_t = -(u v_x + v v_y + g' h_y)``, with the cell's slopes as derivatives and without
+    the source and friction (applied once per step after the update).  Where that would
+    leave a face depth negative the cell keeps its unadvanced states.  A cell next to a dry
+    one has zero slopes, so its states are its own values: fronts stay first order.
+    """
+    ny = h.shape[1]
+    for jj in range(j0 - 1, j1 + 1):
+        j = min(max(jj, 0), ny - 1)
+        jm = min(max(jj - 1, 0), ny - 1)
+        jp = min(max(jj + 1, 0), ny - 1)
+        h0 = h[ic, j]
+        u0 = pc[0, j]
+        v0 = pc[1, j]
+        c0 = pc[2, j]  # sqrt(g' h0), the sound speed of a state a zero slope leaves alone
+        dhx, dux, dvx = half_slopes(h[im, j], pm[0, j], pm[1, j], h0, u0, v0, h[ip, j],
+                                    pn[0, j], pn[1, j], hdry)
+        # in y the normal velocity is v and the tangential one u
+        dhy, dvy, duy = half_slopes(h[ic, jm], pc[1, jm], pc[0, jm], h0, v0, u0, h[ic, jp],
+                                    pc[1, jp], pc[0, jp], hdry)
+        fe = h0 + dhx
+        fw = h0 - dhx
+        fn = h0 + dhy
+        fs = h0 - dhy
+        ue = u0 + dux
+        uw = u0 - dux
+        un = u0 + duy
+        us = u0 - duy
+        ve = v0 + dvx
+        vw = v0 - dvx
+        vn = v0 + dvy
+        vs = v0 - dvy
+        ph = 0.0
+        if HANCOCK:
+            # half a step: dt / 2 times the derivatives, which are twice the half slopes
+            # over dx; each sum is grouped so that mirroring x or y (and swapping x with
+            # y) maps it onto its counterpart exactly
+            ph = -r * ((u0 * dhx + h0 * dux) + (v0 * dhy + h0 * dvy))
+            pu = -r * ((u0 * dux + v0 * duy) + gp * dhx)
+            pv = -r * ((v0 * dvy + u0 * dvx) + gp * dhy)
+            if fe + ph >= 0.0 and fw + ph >= 0.0 and fn + ph >= 0.0 and fs + ph >= 0.0:
+                fe += ph
+                fw += ph
+                fn += ph
+                fs += ph
+                ue += pu
+                uw += pu
+                un += pu
+                us += pu
+                ve += pv
+                vw += pv
+                vn += pv
+                vs += pv
+            else:
+                ph = 0.0
+        k = jj + 1
+        out[0, k] = fe
+        out[1, k] = ue
+        out[2, k] = ve
+        out[3, k] = c0 if dhx == 0.0 and ph == 0.0 else math.sqrt(gp * fe)
+        out[4, k] = fw
+        out[5, k] = uw
+        out[6, k] = vw
+        out[7, k] = c0 if dhx == 0.0 and ph == 0.0 else math.sqrt(gp * fw)
+        out[8, k] = fn
+        out[9, k] = vn
+        out[10, k] = un
+        out[11, k] = c0 if dhy == 0.0 and ph == 0.0 else math.sqrt(gp * fn)
+        out[12, k] = fs
+        out[13, k] = vs
+        out[14, k] = us
+        out[15, k] = c0 if dhy == 0.0 and ph == 0.0 else math.sqrt(gp * fs)

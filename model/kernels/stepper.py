@@ -12,7 +12,10 @@ step kernel it calls, specialised at compile time on:
   whose factors differ from 1 calls a Riemann-solver clone with them, every other face the
   plug-flow clone;
 * the Riemann solver (HLLC or HLL);
-* the order (1: cell values at the faces; 2: MUSCL reconstruction and Heun's method).
+* the order (1: cell values at the faces; 2: MUSCL reconstruction, each row's face states
+  made once by :func:`model.kernels.faces.reconstruct_row`) and, at order 2, the time
+  stepping (``HANCOCK``: Heun's method, two stages a step, or MUSCL-Hancock, whose face
+  states are advanced by half a step before one stage).
 
 The functions are templates (:mod:`model.kernels.variants`): the switches are globals that
 each variant's clones fix, so numba prunes the branches a variant does not need in every
@@ -43,7 +46,7 @@ from numba import prange
 
 from ..scene import CFL_LIMIT
 from ..sources import KERNELS_DIR, source_digest
-from .faces import FACES_TEMPLATES, face_of  # noqa: F401 - face_of: bound in every variant
+from .faces import FACES_TEMPLATES, face, reconstruct_row  # noqa: F401 - bound in every variant
 from .records import Fields, Progress, RunOutcome
 from .riemann import RIEMANN_TEMPLATES
 from .variants import specialise, template
@@ -73,6 +76,7 @@ STEPPER_TEMPLATES: dict = {}
 FRIC = COULOMB
 GAM = False
 ORDER = 1
+HANCOCK = False
 
 
 @template(STEPPER_TEMPLATES)
@@ -215,20 +219,22 @@ def store_reductions(red, imin, imax, jmin, jmax, amax, moving, changed, bad_i, 
 
 @template(STEPPER_TEMPLATES)
 def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_max, bufs, prim,
-         red):
+         rec, red):
     """Advance the window [i0, i1) x [j0, j1) by dt, writing the new state to hn, hun, hvn.
 
-    With ``wb = 0`` the new state is ``q* = q - dt L(q)`` (then source and friction); with
-    ``wb = 1/2`` (``ORDER`` 2 only) it is ``(q_b + q*) / 2``, the second stage of Heun's
-    method (SSP-RK2) with ``q_b = (hb, hub, hvb)`` the state at the start of the step.
+    With ``wb = 0`` the new state is ``q* = q - dt L(q)`` (then source and friction, except
+    in the first of Heun's stages); with ``wb = 1/2`` (``ORDER`` 2 under Heun only) it is
+    ``(q_b + q*) / 2``, the second stage of Heun's method (SSP-RK2) with
+    ``q_b = (hb, hub, hvb)`` the state at the start of the step.
     Reductions (depth change, boundary outflow, which is weighted by ``1 - wb`` as the
     stage's share) refer to the written state and ``q_b``.  ``ORDER`` 1 uses the cell
     values at the faces; ``ORDER`` 2 reconstructs face states with minmod-limited slopes
-    (MUSCL).
+    (MUSCL), advanced by half a step under ``HANCOCK`` (MUSCL-Hancock: one stage a step).
 
     The rows are split into at most ``nb_max`` blocks, stepped in parallel by
     :func:`step_rows`; ``bufs`` (>= nb_max, 2, 4, ny) and ``prim`` (>= nb_max, 4, 3, ny) are
-    per-block scratch for two rows of x-face fluxes and four rows of primitives (u, v, c);
+    per-block scratch for two rows of x-face fluxes and four rows of primitives (u, v, c),
+    ``rec`` (>= nb_max, 2, 16, ny + 2) for two rows of face states (order 2);
     ``red`` receives one row of reductions per block (wet bounding box, largest speed,
     moving/changed flags, first bad cell, boundary outflow volume [m^3]).  Returns the
     number of blocks used.
@@ -246,17 +252,17 @@ def step(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, i0, i1, j0, j1, dt, p, nb_ma
     for b in prange(nb):
         ib0 = i0 + b * bsize
         step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, min(ib0 + bsize, i1), j0, j1,
-                  dt, p, bufs[b], prim[b], red[b])
+                  dt, p, bufs[b], prim[b], rec[b], red[b])
     return nb
 
 
 @template(STEPPER_TEMPLATES)
 def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p, bufs, prim,
-              red):
+              rec, red):
     """:func:`step` for the rows [ib0, ib1) of the window (one block), serially (inlined).
 
-    ``bufs`` (2, 4, ny) and ``prim`` (4, 3, ny) are the block's scratch, ``red`` its row of
-    reductions.
+    ``bufs`` (2, 4, ny), ``prim`` (4, 3, ny) and ``rec`` (2, 16, ny + 2) are the block's
+    scratch, ``red`` its row of reductions.
     """
     nx, ny = h.shape
     r = dt / p.dx
@@ -296,20 +302,33 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
         up = bufs[nxt]  # ... and above it (i + 1/2), computed now
         primitives(h, hu, hv, min(i + ORDER, nx - 1), jlo, jhi, gp,
                    prim[(i + ORDER) % 4])
-        pm = prim[(i - 1) % 4]  # rows i - 1 .. i + 2 (outer ones read at order 2)
-        pc = prim[i % 4]
+        pc = prim[i % 4]  # rows i and i + 1 (and, at order 2, their outer neighbours)
         pn = prim[(i + 1) % 4]
-        pp = prim[(i + 2) % 4]
         # transmissive edges: ghost rows copy rows 0 and nx - 1
-        im = min(max(i - 1, 0), nx - 1)
         ic = max(i, 0)
         inx = min(i + 1, nx - 1)
-        ip = min(i + 2, nx - 1)
+        if ORDER == 2:
+            # face states of row i + 1 (those of row i were made one row earlier, or now
+            # for the block's first row)
+            if i == ib0 - 1:
+                reconstruct_row(h, prim[(i - 1) % 4], pc, pn, min(max(i - 1, 0), nx - 1),
+                                ic, inx, j0, j1, gp, hdry, r, rec[i % 2])
+            reconstruct_row(h, pc, pn, prim[(i + 2) % 4], ic, inx, min(i + 2, nx - 1),
+                            j0, j1, gp, hdry, r, rec[(i + 1) % 2])
+        rc = rec[i % 2]  # face states of row i (order 2)
+        rn = rec[(i + 1) % 2]  # ... and of row i + 1
         for j in range(j0, j1):
-            fh, fnl, fnr, ft, s = face_of(
-                h[im, j], pm[0, j], pm[1, j], h[ic, j], pc[0, j], pc[1, j], pc[2, j],
-                h[inx, j], pn[0, j], pn[1, j], pn[2, j], h[ip, j], pp[0, j], pp[1, j],
-                gp, g1, g2, drive, mus, inv_dx, hdry, hthin, p)
+            if ORDER == 1:
+                fh, fnl, fnr, ft, s = face(
+                    h[ic, j], pc[0, j], pc[1, j], h[inx, j], pn[0, j], pn[1, j],
+                    h[ic, j], pc[0, j], pc[1, j], pc[2, j], h[inx, j], pn[0, j], pn[1, j],
+                    pn[2, j], gp, g1, g2, drive, mus, inv_dx, hdry, hthin, p)
+            else:
+                k = j + 1
+                fh, fnl, fnr, ft, s = face(
+                    h[ic, j], pc[0, j], pc[1, j], h[inx, j], pn[0, j], pn[1, j],
+                    rc[0, k], rc[1, k], rc[2, k], rc[3, k], rn[4, k], rn[5, k], rn[6, k],
+                    rn[7, k], gp, g1, g2, drive, mus, inv_dx, hdry, hthin, p)
             if s > smax:
                 smax = s
             up[0, j] = fh
@@ -330,14 +349,19 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
         gt_b = 0.0
         for j in range(j0 - 1, j1):
             # y-face between columns j and j + 1 (transmissive ghosts at 0 and ny)
-            jm = max(j - 1, 0)
             jl = max(j, 0)
             jr = min(j + 1, ny - 1)
-            jp = min(j + 2, ny - 1)
-            gh_t, gnl_t, gnr_t, gt_t, s = face_of(
-                h[i, jm], pc[1, jm], pc[0, jm], h[i, jl], pc[1, jl], pc[0, jl], pc[2, jl],
-                h[i, jr], pc[1, jr], pc[0, jr], pc[2, jr], h[i, jp], pc[1, jp], pc[0, jp],
-                gp, g3, g2, 0.0, mus, inv_dx, hdry, hthin, p)
+            if ORDER == 1:
+                gh_t, gnl_t, gnr_t, gt_t, s = face(
+                    h[i, jl], pc[1, jl], pc[0, jl], h[i, jr], pc[1, jr], pc[0, jr],
+                    h[i, jl], pc[1, jl], pc[0, jl], pc[2, jl], h[i, jr], pc[1, jr],
+                    pc[0, jr], pc[2, jr], gp, g3, g2, 0.0, mus, inv_dx, hdry, hthin, p)
+            else:
+                gh_t, gnl_t, gnr_t, gt_t, s = face(
+                    h[i, jl], pc[1, jl], pc[0, jl], h[i, jr], pc[1, jr], pc[0, jr],
+                    rc[8, j + 1], rc[9, j + 1], rc[10, j + 1], rc[11, j + 1], rc[12, j + 2],
+                    rc[13, j + 2], rc[14, j + 2], rc[15, j + 2], gp, g3, g2, 0.0, mus,
+                    inv_dx, hdry, hthin, p)
             if s > smax:
                 smax = s
             if j + 1 == 0:
@@ -352,7 +376,7 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
                 mx = hu[i, j] - r * dmx
                 my = hv[i, j] - r * dmy
                 h0 = hb[i, j]
-                if ORDER == 1:
+                if ORDER == 1 or HANCOCK:  # one stage: the step's new state
                     mx, my = relax(hnew, mx, my, dt, p)
                 elif wb > 0.0:
                     # second Heun stage: average with the step's start, then the source
@@ -369,9 +393,10 @@ def step_rows(h, hu, hv, hn, hun, hvn, hb, hub, hvb, wb, ib0, ib1, j0, j1, dt, p
                 hn[i, j] = hnew
                 hun[i, j] = mx
                 hvn[i, j] = my
-                imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j = track(
-                    i, j, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving,
-                    changed, bad_i, bad_j)
+                if ORDER == 1 or HANCOCK or wb > 0.0:  # no stage-1 reductions are read
+                    imin, imax, jmin, jmax, amax, moving, changed, bad_i, bad_j = track(
+                        i, j, hnew, mx, my, h0, p, imin, imax, jmin, jmax, amax, moving,
+                        changed, bad_i, bad_j)
             gh_b = gh_t
             gnr_b = gnr_t
             gt_b = gt_t
@@ -443,8 +468,12 @@ def run(cur, spare, win, p, progress, limits, front):
     nb_max = 4 * limits.nthreads
     bufs = np.empty((nb_max, 2, 4, ny))
     prim = np.empty((nb_max, 4, 3, ny))
-    # stage state of Heun's method (order 2); zero outside the window, like the others
-    if ORDER == 2:
+    # order 2: each block's face states of two rows (reconstruct_row), ghost columns too
+    rec = np.empty((nb_max, 2, 16, ny + 2) if ORDER == 2 else (nb_max, 2, 1, 1))
+    # stages of a step: two under Heun's method (order 2), one at order 1 and under
+    # MUSCL-Hancock; Heun's stage state is zero outside the window, like the others
+    stages = 1 if ORDER == 1 or HANCOCK else 2
+    if stages == 2:
         h1 = np.zeros((nx, ny))
     else:
         h1 = np.zeros((1, 1))
@@ -492,11 +521,13 @@ def run(cur, spare, win, p, progress, limits, front):
         for attempt in range(2):
             smax = 0.0
             out_a = 0.0
-            # order 1: q_new = q - dt L(q); order 2 (Heun): q1 = q - dt L(q),
-            # q_new = (q + q1 - dt L(q1)) / 2.  One call site: one inlined kernel.
-            for stage in range(ORDER):
+            # order 1 and MUSCL-Hancock: q_new = q - dt L(q) (L of the reconstructed and,
+            # under Hancock, half-step-advanced face states); order 2 (Heun):
+            # q1 = q - dt L(q), q_new = (q + q1 - dt L(q1)) / 2.  One call site: one
+            # inlined kernel.
+            for stage in range(stages):
                 if stage == 0:
-                    if ORDER == 1:
+                    if stages == 1:
                         dh_, dhu, dhv = hn, hun, hvn
                     else:
                         dh_, dhu, dhv = h1, hu1, hv1
@@ -504,12 +535,12 @@ def run(cur, spare, win, p, progress, limits, front):
                 else:
                     sh, shu, shv, dh_, dhu, dhv, w = h1, hu1, hv1, hn, hun, hvn, 0.5
                 nb = step(sh, shu, shv, dh_, dhu, dhv, h, hu, hv, w, i0, i1, j0, j1, dt,
-                          p, nb_max, bufs, prim, red)
-                if stage < ORDER - 1:
+                          p, nb_max, bufs, prim, rec, red)
+                if stage < stages - 1:
                     for b in range(nb):
                         smax = max(smax, red[b, _SMAX])
                         out_a += 0.5 * red[b, _OUT]
-            cell_updates += ORDER * (i1 - i0) * (j1 - j0)
+            cell_updates += stages * (i1 - i0) * (j1 - j0)
             for b in range(nb):
                 smax = max(smax, red[b, _SMAX])
             if attempt == 1 or not (dt * smax > courant_max * p.dx):
@@ -579,7 +610,8 @@ def run(cur, spare, win, p, progress, limits, front):
                       dt, redone)
 
 
-def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
+def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1,
+                     hancock: bool = False):
     """Every kernel function of one variant, compiled with its switches fixed.
 
     Parameters are those of :func:`get_kernels`.
@@ -588,29 +620,32 @@ def kernel_namespace(friction: int, gamma: bool, hllc: bool, order: int = 1):
     -------
     types.SimpleNamespace
         The variant's dispatchers by template name (``run``, ``max_speed``, ``step``,
-        ``relax``, ``face_of``, ...).  All but ``run``, ``step`` and ``max_speed`` are
+        ``relax``, ``face``, ...).  All but ``run``, ``step`` and ``max_speed`` are
         built to be inlined into their callers; they compile on their own only when called
         from Python (as tests do).
     """
-    if friction not in FRICTION_KINDS or order not in (1, 2):
-        raise ValueError(f"no kernel variant for friction={friction!r}, order={order!r}")
+    if friction not in FRICTION_KINDS or order not in (1, 2) or (hancock and order != 2):
+        raise ValueError(f"no kernel variant for friction={friction!r}, order={order!r}, "
+                         f"hancock={hancock!r}")
     # a Coulomb kernel always takes shape factors at run time (one variant, with or without)
-    return _variant(friction, bool(gamma) or friction == COULOMB, bool(hllc), order)
+    return _variant(friction, bool(gamma) or friction == COULOMB, bool(hllc), order,
+                    bool(hancock))
 
 
 @lru_cache(maxsize=None)
-def _variant(friction: int, gamma: bool, hllc: bool, order: int):
+def _variant(friction: int, gamma: bool, hllc: bool, order: int, hancock: bool):
     """:func:`kernel_namespace` for one variant, its arguments normalised (built once)."""
     # friction is certain under mu(I) and Pouliquen-Forterre: every face may be held
     switches = {"FRIC": friction, "HOLD": friction in (MU_I, POULIQUEN), "GAM": gamma,
                 "PLUG": True,
-                "HLLC": bool(hllc), "ORDER": order}
+                "HLLC": bool(hllc), "ORDER": order, "HANCOCK": hancock}
     # numba's on-disk cache keys a function on its qualified name, code and closure, not
     # on its globals or on the functions it calls: the variant and a hash of the kernel
     # sources in the name give every variant, and every change to a kernel module, a
     # cache entry of its own.  (A name per variant also keeps numba from sharing one
     # environment between two cached variants loaded into one process.)
-    tag = f"f{friction}_g{int(gamma)}_c{int(hllc)}_o{order}_{_source_key()}"
+    tag = (f"f{friction}_g{int(gamma)}_c{int(hllc)}_o{order}{'h' if hancock else ''}_"
+           f"{_source_key()}")
     templates = {**RIEMANN_TEMPLATES, **FACES_TEMPLATES, **STEPPER_TEMPLATES}
     # The face functions are compiled once each and inlined by LLVM (forceinline): inlined
     # by numba, their IR was copied into both face loops of step_rows, and the parallel
@@ -628,7 +663,8 @@ def _variant(friction: int, gamma: bool, hllc: bool, order: int):
                                    "max_speed": {"cache": True}})
 
 
-def get_kernels(friction: int, gamma: bool, hllc: bool, order: int = 1):
+def get_kernels(friction: int, gamma: bool, hllc: bool, order: int = 1,
+                hancock: bool = False):
     """Compile (or load from cache) the run loop for one set of effects.
 
     Parameters
@@ -642,7 +678,9 @@ def get_kernels(friction: int, gamma: bool, hllc: bool, order: int = 1):
         HLLC (True) or HLL (False) fluxes.
     order : int
         1: first-order Godunov; 2: MUSCL (minmod, first order at dry fronts) with Heun's
-        method (SSP-RK2).
+        method (SSP-RK2), or with ``hancock`` the MUSCL-Hancock predictor-corrector.
+    hancock : bool
+        At order 2, one stage per step (MUSCL-Hancock) instead of Heun's two.
 
     Returns
     -------
@@ -650,5 +688,5 @@ def get_kernels(friction: int, gamma: bool, hllc: bool, order: int = 1):
         ``(run, max_speed)``: the run loop (with :func:`step` inlined) and the wave-speed
         function used for the first time step.
     """
-    ns = kernel_namespace(friction, gamma, hllc, order)
+    ns = kernel_namespace(friction, gamma, hllc, order, hancock)
     return ns.run, ns.max_speed

@@ -21,7 +21,7 @@ from types import SimpleNamespace
 from numba import njit
 
 #: The compile-time switches a template may read, with the value a clone must give each.
-SWITCHES = ("FRIC", "HOLD", "GAM", "PLUG", "HLLC", "ORDER")
+SWITCHES = ("FRIC", "HOLD", "GAM", "PLUG", "HLLC", "ORDER", "HANCOCK")
 
 
 def template(registry: dict):

@@ -33,6 +33,9 @@ def register(sub) -> None:
     p.add_argument("--orders", type=NumberList(int, minimum=1), default="1", metavar="N,N",
                    help="orders of the paper cases, comma-separated (default 1; 1,2 also "
                         "times them at second order on the same grid)")
+    p.add_argument("--hancock", action="store_true",
+                   help="also time the paper cases at order 2 stepped by MUSCL-Hancock "
+                        "(one stage a step; named NAME_o2h)")
     p.add_argument("--baseline", default=None, metavar="PATH",
                    help="instead, alternate this install's bench with another install's "
                         "(PATH: its Python interpreter, or a virtual environment holding "
@@ -64,14 +67,18 @@ def bench_cases():
     }
 
 
-def cases_at(orders) -> dict:
+def cases_at(orders, hancock: bool = False) -> dict:
     """:func:`bench_cases` at each of ``orders``: order 1 under its own name, order n under
-    ``NAME_on`` (the same grid and release)."""
+    ``NAME_on`` (the same grid and release); with ``hancock`` also order 2 stepped by
+    MUSCL-Hancock, under ``NAME_o2h``."""
     out = {}
     for order in orders:
         for name, sc in bench_cases().items():
             out[name if order == 1 else f"{name}_o{order}"] = (
                 sc if sc.order == order else sc.with_(order=order))
+    if hancock:
+        for name, sc in bench_cases().items():
+            out[f"{name}_o2h"] = sc.with_(order=2, stepping="hancock")
     return out
 
 
@@ -106,7 +113,7 @@ def run(args) -> int:
     from slumplab.model.solver import kernel_flags, variant_name
 
     threads = args.threads
-    cases = cases_at(getattr(args, "orders", None) or [1])
+    cases = cases_at(getattr(args, "orders", None) or [1], getattr(args, "hancock", False))
     load_before = load_average()
     wet = wet_scene()
     compile_s = {name: compile_kernels(sc) for name, sc in cases.items()}
@@ -323,6 +330,8 @@ def run_baseline(args) -> int:
     base_args = ["bench", "--json", "--threads", threads, "--repeat", str(max(args.repeat, 1))]
     orders = getattr(args, "orders", None) or [1]
     this_args = base_args + (["--orders", ",".join(map(str, orders))] if orders != [1] else [])
+    if getattr(args, "hancock", False):  # an older install may not have the option
+        this_args.append("--hancock")
     # -P: the current folder is not put on sys.path (a source tree there would shadow
     # the install under test)
     runs = {"this": [sys.executable, "-P", "-c", _BENCH_CALL, *this_args],

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slumplab.model.scene import STEPPINGS
 from slumplab.reports.cli import UsageError
 from slumplab.validation.jsonready import json_ready
 
@@ -25,7 +26,7 @@ from .options import INTEGER, REAL, RESOLUTION_HELP, friction_choice
 #: CLI option -> SceneRequest key.
 _OPTIONS = ("mass", "h0", "r0", "bulk_density", "slope", "friction", "delta", "delta_s",
             "delta_2", "i0", "delta_1", "delta_3", "length_scale", "beta", "grain", "nx", "ny",
-            "release_x", "t_max", "cfl", "order")
+            "release_x", "t_max", "cfl", "order", "stepping")
 
 
 def register(sub) -> None:
@@ -88,6 +89,9 @@ def register(sub) -> None:
                    help="spatial order: 1, the paper's first-order Godunov scheme (default, "
                         "as the paper ran it), or 2, MUSCL (minmod slopes, Heun's method), "
                         "the order 'slumplab validate' and 'calibrate' use")
+    p.add_argument("--stepping", choices=STEPPINGS,
+                   help="time stepping at order 2: heun (default; two stages a step) or "
+                        "hancock (MUSCL-Hancock: one stage a step, about half the work)")
     p.add_argument("--edge", metavar="H", help="depth that marks the deposit edge (default 1 mm, the "
                                   "paper's outermost model contour, or one grain if larger)")
     p.add_argument("--max-memory", dest="max_memory", metavar="BYTES",
@@ -301,4 +305,4 @@ def scene_text(scene) -> str:
     column = (f"column h0 = {rel.height * 100:.3g} cm, r0 = {rel.radius * 100:.3g} cm, "
               if hasattr(rel, "height") and hasattr(rel, "radius") else "")
     return (f"{column}slope {deg(scene.slope):.3g} deg\n{law}, dx = {scene.dx * 1000:.3g} mm, "
-            f"order {scene.order}")
+            f"order {scene.order}{' (MUSCL-Hancock)' if scene.stepping == 'hancock' else ''}")

@@ -254,9 +254,9 @@ def test_paper_release_arrests_conserves_mass_and_is_mirror_symmetric(order):
 
 
 def test_the_variant_is_its_own():
-    assert kernel_flags(_paper(10, PAPER_PF)) == (ks.POULIQUEN, False, True, 1)
+    assert kernel_flags(_paper(10, PAPER_PF)) == (ks.POULIQUEN, False, True, 1, False)
     assert kernel_flags(_paper(10, PAPER_PF, gamma=(1.25, 1.0, 1.25), order=2)) == (
-        ks.POULIQUEN, True, True, 2)
+        ks.POULIQUEN, True, True, 2, False)
 
 
 def test_no_arrest_only_above_the_most_friction_the_law_gives():

@@ -172,13 +172,15 @@ def test_active_window_gives_the_same_answer_as_stepping_everything():
 
 def test_kernel_is_specialised_on_the_effects_called_for():
     # frictionless: the Coulomb kernel (mu = 0); slope and Coulomb shape factors: run time
-    assert kernel_flags(_paper(0, Frictionless())) == (1, False, True, 1)
-    assert kernel_flags(_paper(10, Coulomb(0.5))) == (1, False, True, 1)
-    assert kernel_flags(_paper(0, Coulomb(0.5))) == (1, False, True, 1)
-    assert kernel_flags(_paper(0, Coulomb(0.5), gamma=(1.25, 1.0, 1.25))) == (1, False, True, 1)
-    assert kernel_flags(_paper(10, MuI(0.4, 0.5), scheme="hll")) == (2, False, False, 1)
+    assert kernel_flags(_paper(0, Frictionless())) == (1, False, True, 1, False)
+    assert kernel_flags(_paper(10, Coulomb(0.5))) == (1, False, True, 1, False)
+    assert kernel_flags(_paper(0, Coulomb(0.5))) == (1, False, True, 1, False)
+    assert kernel_flags(_paper(0, Coulomb(0.5), gamma=(1.25, 1.0, 1.25))) == (1, False, True, 1, False)
+    assert kernel_flags(_paper(10, MuI(0.4, 0.5), scheme="hll")) == (2, False, False, 1, False)
     assert kernel_flags(_paper(10, MuI(0.4, 0.5), gamma=(1.25, 1.25, 1.25), scheme="hll",
-                               order=2)) == (2, True, False, 2)
+                               order=2)) == (2, True, False, 2, False)
+    assert kernel_flags(_paper(10, MuI(0.4, 0.5), order=2, stepping="hancock")) == (
+        2, False, True, 2, True)
 
 
 def test_front_series_only_when_asked():

@@ -1,6 +1,7 @@
 """Final states do not depend on the thread count: the step's row blocks (four per thread)
 are cut at other rows on 1 and on 2 threads, and every cell must still come out the same,
-bit for bit, at order 1 and 2, under both friction laws and with shape factors."""
+bit for bit, at order 1 and 2 (Heun and MUSCL-Hancock), under both friction laws and with
+shape factors."""
 
 from __future__ import annotations
 
@@ -23,16 +24,18 @@ def _scene(friction, order, **kw):
                  t_max=2.0, max_steps=3000, order=order, **kw)
 
 
-@pytest.mark.parametrize("friction, order, gamma", [
-    (Coulomb(math.radians(30.0)), 1, (1.0, 1.0, 1.0)),
-    (Coulomb(math.radians(30.0)), 2, (1.0, 1.0, 1.0)),
-    (Coulomb(math.radians(30.0)), 1, (1.25, 1.0, 1.25)),
-    (MuI(math.radians(24.0), math.radians(30.0)), 1, (1.0, 1.0, 1.0)),
+@pytest.mark.parametrize("friction, order, gamma, stepping", [
+    (Coulomb(math.radians(30.0)), 1, (1.0, 1.0, 1.0), "heun"),
+    (Coulomb(math.radians(30.0)), 2, (1.0, 1.0, 1.0), "heun"),
+    (Coulomb(math.radians(30.0)), 2, (1.0, 1.0, 1.0), "hancock"),
+    (Coulomb(math.radians(30.0)), 1, (1.25, 1.0, 1.25), "heun"),
+    (MuI(math.radians(24.0), math.radians(30.0)), 1, (1.0, 1.0, 1.0), "heun"),
 ])
-def test_final_state_is_the_same_on_one_and_two_threads(monkeypatch, friction, order, gamma):
+def test_final_state_is_the_same_on_one_and_two_threads(monkeypatch, friction, order, gamma,
+                                                        stepping):
     # every window threaded, however small (the solver steps small ones on one thread)
     monkeypatch.setattr(solver, "SERIAL_CELLS", 0)
-    sc = _scene(friction, order, gamma=gamma)
+    sc = _scene(friction, order, gamma=gamma, stepping=stepping)
     before = numba.get_num_threads()
     try:
         runs = {}

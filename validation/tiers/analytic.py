@@ -14,6 +14,8 @@ of the dam the bed is dry.  The dam is removed at ``t = 0``.
   ``m = g sin(theta) - g cos(theta) tan(delta)`` (valid while the whole mass moves down-slope,
   i.e. for ``theta > delta``); with ``theta = delta = 0`` it is Ritter's solution.
 * :func:`block_stop_time` — a uniform layer sliding on a plane with Coulomb friction.
+* :func:`simple_wave` — a smooth simple wave on a still layer (horizontal, frictionless),
+  before it breaks: the smooth exact solution that shows a scheme's order of accuracy.
 """
 
 from __future__ import annotations
@@ -254,3 +256,74 @@ def block_velocity(t, u0: float, theta: float, delta: float, g: float = G_STANDA
     """
     decel = g * (math.tan(delta) * math.cos(theta) - math.sin(theta))
     return np.maximum(u0 - decel * np.asarray(t, dtype=float), 0.0)
+
+
+def simple_wave_profile(x, h_inf: float, amplitude: float, width: float, x0: float):
+    """Depth of the initial hump of :func:`simple_wave`,
+    ``h_inf + amplitude exp(-((x - x0) / width)^2)`` [m] (all lengths [m])."""
+    x = np.asarray(x, dtype=float)
+    return h_inf + amplitude * np.exp(-((x - x0) / width) ** 2)
+
+
+def simple_wave(x, t: float, h_inf: float, amplitude: float, width: float, x0: float,
+                g: float = G_STANDARD) -> tuple[np.ndarray, np.ndarray]:
+    """A right-going simple wave on a still layer: a Gaussian hump on a horizontal,
+    frictionless plane, exact up to the time its front steepens into a bore.
+
+    At ``t = 0`` the depth is :func:`simple_wave_profile` and the velocity
+    ``u = 2 (c - c_inf)``, with ``c = sqrt(g h)`` and ``c_inf = sqrt(g h_inf)``: the Riemann
+    invariant ``u - 2c`` is the same everywhere, so every depth travels unchanged along its
+    characteristic at ``u + c = 3c - 2 c_inf`` (e.g. Whitham 1974, *Linear and Nonlinear
+    Waves*, section 13.10).  The depth at ``(x, t)`` is the initial depth at the foot
+    ``xi`` of the characteristic through it, ``x = xi + (3 c(xi) - 2 c_inf) t``, solved by
+    Newton's method.
+
+    Parameters
+    ----------
+    x : array_like
+        Positions [m].
+    t : float
+        Time [s]; below the breaking time ``-1 / min d(u + c)/dxi``, about
+        ``width / (3 amplitude * 0.86) * 2 c_inf / g`` for a small hump (a ValueError
+        beyond it).
+    h_inf : float
+        Depth of the still layer [m].
+    amplitude, width, x0 : float
+        Height [m], e-folding half-width [m] and position [m] of the hump.
+    g : float
+        Gravitational acceleration [m s^-2].
+
+    Returns
+    -------
+    h : numpy.ndarray
+        Depth [m].
+    u : numpy.ndarray
+        Velocity [m s^-1].
+    """
+    for name, value in (("h_inf", h_inf), ("width", width), ("g", g)):
+        _check_positive(name, value)
+    if t < 0:
+        raise ValueError(f"t must be >= 0, got {t!r}")
+    if not h_inf + amplitude > 0:
+        raise ValueError(f"the hump leaves a dry bed: h_inf + amplitude = {h_inf + amplitude!r}")
+    x = np.asarray(x, dtype=float)
+    c_inf = math.sqrt(g * h_inf)
+    # steepest compression of the characteristics: d(3c)/dxi = 3 g / (2c) dh/dxi
+    xi = np.linspace(x0 - 5 * width, x0 + 5 * width, 4001)
+    h_xi = simple_wave_profile(xi, h_inf, amplitude, width, x0)
+    slope = np.gradient(3.0 * np.sqrt(g * h_xi), xi)
+    if t * -slope.min() >= 0.9:
+        raise ValueError(f"t = {t!r} s is too close to the wave's breaking time "
+                         f"{-1.0 / slope.min():.4g} s")
+    xi = x - c_inf * t  # the characteristics of the still layer
+    for _ in range(60):
+        h_xi = simple_wave_profile(xi, h_inf, amplitude, width, x0)
+        c = np.sqrt(g * h_xi)
+        f = xi + (3.0 * c - 2.0 * c_inf) * t - x
+        dh = -2.0 * (xi - x0) / width**2 * (h_xi - h_inf)
+        step = f / (1.0 + 1.5 * t * g / c * dh)
+        xi = xi - step
+        if np.abs(step).max() < 1e-15 * max(1.0, float(np.abs(x).max())):
+            break
+    h = simple_wave_profile(xi, h_inf, amplitude, width, x0)
+    return h, 2.0 * (np.sqrt(g * h) - c_inf)
