@@ -1,6 +1,7 @@
 """Time this tree's compiled kernels against those of another git revision, in one process.
 
 usage: python tools/kernel_ab.py REV [--reps N] [--threads T] [--cases a,b,...] [--order N]
+                                   [--stepping heun|hancock]
 
 A developer's benchmark, not part of the package or of the tests.  The kernel modules
 (``model/kernels/*.py``) of REV are read with ``git show`` into a temporary package and
@@ -91,13 +92,13 @@ def positional(run):
     return call
 
 
-def cases(order: int = 1) -> dict:
+def cases(order: int = 1, stepping: str = "heun") -> dict:
     """The scenes timed: the bench's two paper cases, its wet grid (60 steps) and a Coulomb
-    case with shape factors (Gamma = 1.25, 1, 1.25), all at ``order``."""
+    case with shape factors (Gamma = 1.25, 1, 1.25), all at ``order`` and ``stepping``."""
     out = dict(bench_cases())
     out["wet"] = wet_scene().with_(max_steps=60)
     out["coulomb_gamma"] = out["coulomb_30"].with_(gamma=(1.25, 1.0, 1.25))
-    return {name: sc.with_(order=order) for name, sc in out.items()}
+    return {name: sc.with_(order=order, stepping=stepping) for name, sc in out.items()}
 
 
 def main(argv=None) -> int:
@@ -107,11 +108,13 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--cases", default=None, help="comma-separated subset of the cases")
     ap.add_argument("--order", type=int, choices=(1, 2), default=1)
+    ap.add_argument("--stepping", choices=("heun", "hancock"), default="heun",
+                    help="order 2's time stepping (REV must have it for hancock)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     set_numba_threads(args.threads)
     old = old_kernels(args.rev)
-    scenes = cases(args.order)
+    scenes = cases(args.order, args.stepping)
     if args.cases:
         scenes = {k: v for k, v in scenes.items() if k in args.cases.split(",")}
 
@@ -121,8 +124,9 @@ def main(argv=None) -> int:
             kind = old.FRICTIONLESS
         else:
             kind = old.COULOMB if isinstance(fr, (Coulomb, Frictionless)) else old.MU_I
+        more = (True,) if sc.stepping == "hancock" else ()
         run, max_speed = old.get_kernels(kind, any(g != 1.0 for g in sc.gamma),
-                                         sc.scheme == "hllc", sc.order)
+                                         sc.scheme == "hllc", sc.order, *more)
         if hasattr(old, "RunOutcome"):
             return run, max_speed
         return positional(run), lambda h, hu, hv, p, win: max_speed(h, hu, hv, np.array(p), win)
@@ -153,6 +157,7 @@ def main(argv=None) -> int:
     same = {n: all(np.array_equal(a, b) and np.array_equal(np.signbit(a), np.signbit(b))
                    for a, b in zip(f["old"], f["new"])) for n, f in finals.items()}
     out = {"rev": args.rev, "reps": args.reps, "threads": args.threads, "order": args.order,
+           "stepping": args.stepping,
            "same_final_state": same,
            "median_s": med,
            "min_s": {v: {n: min(t) for n, t in d.items()} for v, d in times.items()},
@@ -164,7 +169,7 @@ def main(argv=None) -> int:
         print(json.dumps(out, indent=1))
         return 0
     print(f"kernels of this tree against {args.rev}: median of {args.reps} interleaved runs "
-          f"on {args.threads} thread(s), order {args.order} [ms]")
+          f"on {args.threads} thread(s), order {args.order} ({args.stepping}) [ms]")
     for v in versions:
         print(f"  {v:10s} " + "  ".join(f"{n} {med[v][n] * 1e3:7.1f}" for n in scenes))
     for v in ("new", "old-again"):

@@ -137,23 +137,30 @@ def run(args) -> int:
     for n in threads:
         set_numba_threads(n)
         row = {"cases": {}}
-        for name, sc in cases.items():
-            times, loops, res = [], [], None
-            for _ in range(max(args.repeat, 1)):
+        # repetitions round-robin over the cases: a drift of the machine's speed falls on
+        # every case alike, so ratios between cases (order 2 over order 1) stay fair
+        times = {name: [] for name in cases}
+        loops = {name: [] for name in cases}
+        last = {}
+        for _ in range(max(args.repeat, 1)):
+            for name, sc in cases.items():
                 t0 = time.perf_counter()
-                res = simulate(sc)
-                times.append(time.perf_counter() - t0)
-                loops.append(res.wall_time)
+                last[name] = simulate(sc)
+                times[name].append(time.perf_counter() - t0)
+                loops[name].append(last[name].wall_time)
+        for name in cases:
+            res = last[name]
             row["cases"][name] = {
                 "compile_s": compile_s[name],
-                "time_to_arrest_s": statistics.median(times),
-                "time_to_arrest_min_s": min(times),
-                "time_to_arrest_all_s": times,
+                "time_to_arrest_s": statistics.median(times[name]),
+                "time_to_arrest_min_s": min(times[name]),
+                "time_to_arrest_all_s": times[name],
                 # the run loop alone, and the rest of simulate (initial state, buffers,
                 # result), each the median over the repetitions
-                "solver_loop_s": statistics.median(loops),
-                "solver_loop_min_s": min(loops),
-                "outside_loop_s": statistics.median(t - w for t, w in zip(times, loops)),
+                "solver_loop_s": statistics.median(loops[name]),
+                "solver_loop_min_s": min(loops[name]),
+                "outside_loop_s": statistics.median(
+                    t - w for t, w in zip(times[name], loops[name])),
                 "steps": res.steps,
                 "status": res.status,
                 "arrest_time_s": res.arrest_time,

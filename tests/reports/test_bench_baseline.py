@@ -35,21 +35,23 @@ def test_bench_reports_minimum_median_repetitions_and_load(monkeypatch, capsys):
     monkeypatch.setattr(bench, "wet_scene", lambda: paper_scene(
         0.0455, slope, Frictionless(), **COARSE, film_depth=1e-3, plane="bounded",
         max_steps=5, stop_on_outflow=False, stop_on_arrest=False, active_window=False))
-    assert main(["bench", "--json", "--threads", "1", "--repeat", "3", "--orders", "1,2"]) == 0
+    assert main(["bench", "--json", "--threads", "1", "--repeat", "3", "--orders", "1,2",
+                 "--hancock"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["repeat"] == 3
     assert len(out["load_average_before"]) == 3 and len(out["load_average_after"]) == 3
     row = out["threads"]["1"]
     assert len(row["wet_kernel_mcups_all"]) == 3
     assert row["wet_kernel_mcups_max"] == max(row["wet_kernel_mcups_all"])
-    for name in ("coulomb_30", "coulomb_30_o2"):  # order 2 on the same grid
+    for name in ("coulomb_30", "coulomb_30_o2", "coulomb_30_o2h"):  # order 2, same grid
         case = row["cases"][name]
         assert case["status"] == "arrested"
         times = case["time_to_arrest_all_s"]
         assert len(times) == 3 and case["time_to_arrest_min_s"] == min(times)
         assert case["time_to_arrest_min_s"] <= case["time_to_arrest_s"] <= max(times)
         assert case["solver_loop_min_s"] <= case["solver_loop_s"]
-    assert sorted(out["compile_s"]) == ["coulomb-hllc-o1", "coulomb-hllc-o2"]
+    assert sorted(out["compile_s"]) == ["coulomb-hllc-o1", "coulomb-hllc-o2",
+                                        "coulomb-hllc-o2-hancock"]
 
 
 def test_ratio_table_gives_speedups_from_minimum_and_median():

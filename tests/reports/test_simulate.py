@@ -85,3 +85,23 @@ def test_text_summary_lists_the_defaults(capsys):
     assert code == 0
     line = next(l for l in out.splitlines() if l.startswith("paper defaults"))
     assert "r0 5 cm" in line and "bulk_density" not in line  # h0 given: no density used
+
+
+def test_hancock_stepping_runs_at_order_2_and_is_refused_at_order_1(capsys, tmp_path):
+    assert main(["simulate", *GRID, "--order", "2", "--stepping", "hancock", "--json"]) == 0
+    hancock = json.loads(capsys.readouterr().out)
+    assert main(["simulate", *GRID, "--order", "2", "--json"]) == 0
+    heun = json.loads(capsys.readouterr().out)
+    assert hancock["status"] == heun["status"] == "arrested"
+    assert hancock["x_d_m"] != heun["x_d_m"]  # another scheme, not the default run again
+    assert hancock["x_d_m"] == pytest.approx(heun["x_d_m"], rel=0.1)
+    assert main(["simulate", *GRID, "--stepping", "hancock"]) == 2
+    assert "--stepping hancock is a second-order scheme: it needs --order 2" in (
+        capsys.readouterr().err)
+    toml = tmp_path / "scene.toml"
+    toml.write_text('order = 2\nstepping = "hancock"\ndx = "20mm"\nnx = 100\nny = 60\n')
+    assert main(["simulate", str(toml), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["x_d_m"] == hancock["x_d_m"]
+    toml.write_text('stepping = "rk4"\n')
+    assert main(["simulate", str(toml)]) == 2
+    assert "stepping must be one of heun, hancock" in capsys.readouterr().err
