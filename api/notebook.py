@@ -242,7 +242,8 @@ def open_store(path=None):
 
 
 def validate(store=None, experiments=None, *, resolution="standard", selection="full",
-             tolerances=None, jobs: int = 1, cache=None, order: int = 2):
+             tolerances=None, jobs: int = 1, cache=None, order: int = 2,
+             stepping: str = "heun"):
     """Validate experiments against the model with both friction laws, as a DataFrame.
 
     Parameters
@@ -266,6 +267,9 @@ def validate(store=None, experiments=None, *, resolution="standard", selection="
     order : int
         Spatial order of the runs: 2 (MUSCL, the default of ``slumplab validate``) or 1
         (the paper's first-order scheme).
+    stepping : {"heun", "hancock"}
+        Time stepping at order 2: Heun's method (the default) or MUSCL-Hancock (one stage a
+        step, about half the work).
 
     Returns
     -------
@@ -297,7 +301,7 @@ def validate(store=None, experiments=None, *, resolution="standard", selection="
     from slumplab.validation.units import UnitInputError
 
     try:
-        result = run_harness(store, resolution=parse_resolution(resolution, order),
+        result = run_harness(store, resolution=parse_resolution(resolution, order, stepping),
                              tolerances=tol, tiers=("validation",), experiments=experiments,
                              selection=selection, n_jobs=jobs, cache_dir=cache, quiet=True)
     except UnitInputError as exc:

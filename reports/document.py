@@ -303,8 +303,10 @@ def build_document(result, *, figures=None, meta=None, cost=None, stability=None
     rep = Section("reproduction", "Reproduction", [
         Paragraph("The paper's scheme, as the paper ran it: first-order Godunov (HLLC) at "
                   f"{_mm(result.resolution.dx)}.  The validation tier's runs here are of "
-                  f"order {result.resolution.order} (2, MUSCL, by default), judged on a "
-                  "grid study refined from the chosen cell size."),
+                  f"order {result.resolution.order} (2, MUSCL, by default)"
+                  + (", stepped by MUSCL-Hancock" if result.resolution.stepping == "hancock"
+                     else "") + ", judged on a grid study refined from the chosen cell "
+                  "size."),
         *_rows_table([r for r in result.rows if r.tier == "reproduction"])])
     if result.scaling_fits:
         rep.blocks.append(Table(["Section V scaling", "fitted exponent", "prefactor", "runs",

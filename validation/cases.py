@@ -23,6 +23,7 @@ from slumplab.model import paper
 from slumplab.model import (Coulomb, MuI, Outputs, PouliquenForterre, Scene, no_arrest_reason,
                             paper_scene,
                             warn_if_no_arrest)
+from slumplab.model.scene import STEPPINGS as SCENE_STEPPINGS
 
 from .units import (ReleaseSI, UnitInputError, friction_rows_si,
                     measurement_uncertainties_si, measurements_si, parse_length, release_si,
@@ -42,6 +43,8 @@ RESOLUTIONS = {"quick": 10e-3, "standard": 5e-3, "paper": 2.5e-3}
 DEFAULT_ORDER = 2
 #: The orders a user may choose (the solver's).
 ORDERS = (1, 2)
+#: The time steppings of order 2 a user may choose (the solver's).
+STEPPINGS = SCENE_STEPPINGS
 
 #: Default I0 of the mu(I) law (Sec. IV, GDR MiDi) [-].
 DEFAULT_I0 = paper.I0
@@ -63,12 +66,20 @@ class Resolution:
         Cell size [m].
     order : int
         Spatial order of the runs: 1 (the paper's first-order Godunov scheme) or 2 (MUSCL
-        with minmod slopes and Heun's method; :data:`DEFAULT_ORDER`).
+        with minmod slopes; :data:`DEFAULT_ORDER`).
+    stepping : str
+        Time stepping at order 2 (:data:`slumplab.model.scene.STEPPINGS`): "heun" (the
+        default) or "hancock" (MUSCL-Hancock, one stage a step).
     """
 
     name: str
     dx: float
     order: int = DEFAULT_ORDER
+    stepping: str = "heun"
+
+    def at_dx(self, name: str, dx: float) -> "Resolution":
+        """The same order and stepping on cells of ``dx`` [m], called ``name``."""
+        return Resolution(name, dx, self.order, self.stepping)
 
     @property
     def grid(self) -> tuple[int, int]:
@@ -79,11 +90,14 @@ class Resolution:
     def describe(self) -> str:
         """One line: ``standard: dx = 5 mm, order 2, 400 x 240 cells (2 m x 1.2 m)``."""
         nx, ny = self.grid
-        return (f"{self.name}: dx = {self.dx * 1e3:g} mm, order {self.order}, {nx} x {ny} "
+        scheme = f"order {self.order}" + (", MUSCL-Hancock" if self.stepping == "hancock"
+                                          else "")
+        return (f"{self.name}: dx = {self.dx * 1e3:g} mm, {scheme}, {nx} x {ny} "
                 f"cells ({nx * self.dx:g} m x {ny * self.dx:g} m)")
 
 
-def parse_resolution(text: str | None, order: int = DEFAULT_ORDER) -> Resolution:
+def parse_resolution(text: str | None, order: int = DEFAULT_ORDER,
+                     stepping: str = "heun") -> Resolution:
     """A preset name or a length with its unit (``"5mm"``) -> :class:`Resolution`.
 
     Parameters
@@ -92,25 +106,31 @@ def parse_resolution(text: str | None, order: int = DEFAULT_ORDER) -> Resolution
         ``quick``, ``standard`` (None), ``paper`` or a cell size with its unit.
     order : int
         Spatial order of the runs (:data:`ORDERS`).
+    stepping : str
+        Time stepping at order 2 (:data:`STEPPINGS`); "hancock" needs order 2.
 
     Raises
     ------
     UnitInputError
-        For a bare number, a non-length, a cell size outside [0.5 mm, 50 mm] or an order
-        the solver does not offer.
+        For a bare number, a non-length, a cell size outside [0.5 mm, 50 mm], or an order
+        or stepping the solver does not offer.
     """
     if order not in ORDERS:
         raise UnitInputError(f"order {order!r}: choose one of {', '.join(map(str, ORDERS))}")
+    if stepping not in STEPPINGS:
+        raise UnitInputError(f"stepping {stepping!r}: choose one of {', '.join(STEPPINGS)}")
+    if stepping == "hancock" and order != 2:
+        raise UnitInputError("stepping 'hancock' is a second-order scheme: it needs order 2")
     if text is None:
         text = "standard"
     key = text.strip().lower()
     if key in RESOLUTIONS:
-        return Resolution(key, RESOLUTIONS[key], order)
+        return Resolution(key, RESOLUTIONS[key], order, stepping)
     dx = parse_length(text)
     if not (0.5e-3 <= dx <= 50e-3):
         raise UnitInputError(f"resolution {text!r}: the cell size must lie between 0.5 mm and "
                              "50 mm on the 2 m x 1.2 m plane")
-    return Resolution(text.strip(), dx, order)
+    return Resolution(text.strip(), dx, order, stepping)
 
 
 @dataclass(frozen=True)
@@ -307,6 +327,7 @@ class Case:
         return paper_scene(rel.h0, rel.slope, self.params.friction(rel.grain_diameter), r0=rel.r0,
                            grain_diameter=rel.grain_diameter, dx=self.resolution.dx,
                            nx=nx, ny=ny, order=self.resolution.order,
+                           stepping=self.resolution.stepping,
                            outputs=Outputs(front=self.wants_front))
 
 
@@ -491,7 +512,7 @@ def release_arrest_warning(store, exp_id: str) -> str | None:
             "deposit cannot be compared; check the slope, or calibrate a friction law for it")
 
 
-__all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "DEFAULT_ORDER", "ORDERS",
+__all__ = ["PLANE_LENGTH", "PLANE_WIDTH", "RESOLUTIONS", "DEFAULT_ORDER", "ORDERS", "STEPPINGS",
            "SELECTIONS", "Resolution",
            "parse_resolution", "ParamSet", "table_ii_sets", "best_fit_sets", "best_fit_for",
            "saved_param_sets", "param_sets_of",

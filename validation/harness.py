@@ -301,7 +301,7 @@ def _refine_for_accuracy(cases, per_case, case_rows, accuracy, budget_s, t0, mod
         for st in todo:
             c = st["case"]
             res = c.resolution
-            c2 = replace(c, resolution=Resolution(f"{res.dx * 500:g}mm", res.dx / 2, res.order))
+            c2 = replace(c, resolution=res.at_dx(f"{res.dx * 500:g}mm", res.dx / 2))
             st["case"], st["rounds"] = c2, st["rounds"] + 1
             mine = {c2.case_id: c2.scene(), **unc.plan_jobs([c2], mode, udef)[0]}
             st["jobs"] = mine

@@ -61,7 +61,9 @@ class HarnessResult:
         return {
             "summary": {**self.summary, "gate": self.verdict}, "exit_code": self.exit_code,
             "resolution": {"name": self.resolution.name, "dx_m": self.resolution.dx,
-                           "order": self.resolution.order, "grid": list(self.resolution.grid),
+                           "order": self.resolution.order,
+                           "stepping": self.resolution.stepping,
+                           "grid": list(self.resolution.grid),
                            "description": self.resolution.describe()},
             "gate": self.gate, "tolerances": self.tolerance_source, "selection": self.selection,
             "store": self.store, "cache": self.cache, "timing": self.timing,

@@ -23,8 +23,8 @@ from slumplab.validation.jsonready import json_chunks, json_text
 
 from ..cli import UsageError
 from ..outdir import OutputFolderError, prepare_output, staged_folder
-from .options import (INTEGER, RESOLUTION_HELP, add_cache_options, add_order_option, cache_dir,
-                      friction_choice, parse_number)
+from .options import (INTEGER, RESOLUTION_HELP, add_cache_options, add_order_option,
+                      cache_dir, friction_choice, parse_number, stepping_of)
 
 FRICTION_CHOICES = {"coulomb": ("coulomb",), "mu_i": ("mu_i",),
                     "pouliquen_forterre": ("pouliquen_forterre",), "both": ("coulomb", "mu_i")}
@@ -180,7 +180,7 @@ def run(args) -> int:
     from slumplab.validation.units import UnitInputError
 
     try:
-        resolution = parse_resolution(args.resolution, args.order)
+        resolution = parse_resolution(args.resolution, args.order, stepping_of(args))
     except UnitInputError as exc:
         raise UsageError(f"--resolution: {exc}") from None
     laws = FRICTION_CHOICES[args.friction]

@@ -130,12 +130,25 @@ def add_cache_options(p) -> None:
 
 def add_order_option(p, default: int, what: str) -> None:
     """``--order 1|2``: the spatial order of the runs (1: the paper's first-order Godunov
-    scheme; 2: MUSCL with minmod slopes and Heun's method)."""
+    scheme; 2: MUSCL with minmod slopes), and ``--stepping heun|hancock``, order 2's time
+    stepping."""
     p.add_argument("--order", type=INTEGER, choices=(1, 2), default=default,
                    help=f"spatial order of {what}: 1, the paper's first-order Godunov scheme, "
                         "or 2, MUSCL (minmod slopes, Heun's method), which converges the "
                         "deposit depth and its 1 mm edge on the grids the suite uses "
                         f"(default {default})")
+    p.add_argument("--stepping", choices=("heun", "hancock"), default="heun",
+                   help=f"time stepping of {what} at order 2: heun (default; two stages a "
+                        "step) or hancock (MUSCL-Hancock: one stage a step, about half the "
+                        "work)")
+
+
+def stepping_of(args) -> str:
+    """``--stepping`` as given, checked against ``--order`` (a UsageError naming both)."""
+    if args.stepping == "hancock" and args.order != 2:
+        raise UsageError(f"--stepping hancock is a second-order scheme: it needs --order 2, "
+                         f"got --order {args.order}")
+    return args.stepping
 
 
 def cache_dir(args) -> Path | None:
@@ -210,5 +223,5 @@ def read_json_file(path, option: str, max_bytes: int, max_depth: int, lines: boo
 
 
 __all__ = ["parse_number", "Number", "NumberList", "INTEGER", "REAL", "RESOLUTION_HELP",
-           "friction_choice", "add_cache_options", "add_order_option", "cache_dir",
+           "friction_choice", "add_cache_options", "add_order_option", "stepping_of", "cache_dir",
            "read_json_file"]

@@ -26,7 +26,7 @@ from slumplab.labdata.tables import TableError
 
 from ..cli import UsageError
 from .options import (INTEGER, REAL, RESOLUTION_HELP, add_cache_options, add_order_option,
-                      cache_dir, read_json_file)
+                      cache_dir, read_json_file, stepping_of)
 from ..outdir import MARKER, OutputFolderError, prepare_output, staged_folder
 
 DEFAULT_OUT_ROOT = Path("slumplab-out")
@@ -126,7 +126,7 @@ def run(args) -> int:
 
     cost, stability = _studies(args.study)  # read before any run: fail fast
     try:
-        resolution = parse_resolution(args.resolution, args.order)
+        resolution = parse_resolution(args.resolution, args.order, stepping_of(args))
     except UnitInputError as exc:
         raise UsageError(f"--resolution: {exc}") from None
     if args.jobs is not None and args.jobs < 1:

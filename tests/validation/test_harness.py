@@ -237,6 +237,33 @@ def test_gate_and_resolution_errors(store_dir, tmp_path, capsys):
     assert "neither a tier" in capsys.readouterr().err
 
 
+def test_the_stepping_travels_with_the_resolution(store_dir, tmp_path, capsys):
+    from slumplab.validation.uncertainty.budget import STUDY_FACTORS, grid_cases
+
+    res = parse_resolution("quick", 2, "hancock")
+    assert res.stepping == "hancock" and "MUSCL-Hancock" in res.describe()
+    fine = res.at_dx("5mm", 5e-3)
+    assert (fine.dx, fine.order, fine.stepping) == (5e-3, 2, "hancock")
+    cases = build_cases(open_store(store_dir), res, "default")
+    assert cases and all(c.scene().stepping == "hancock" for c in cases)
+    # the grid study refines and coarsens with the same scheme
+    grid = grid_cases(cases[0])  # dx / 2 and 2 dx
+    assert sorted(c.resolution.dx for c in grid) == [f * res.dx for f in STUDY_FACTORS
+                                                     if f != 1.0]
+    assert {c.scene().stepping for c in grid} == {"hancock"}
+    assert parse_resolution("quick").stepping == "heun"
+    with pytest.raises(UnitInputError, match="needs order 2"):
+        parse_resolution("quick", 1, "hancock")
+    with pytest.raises(UnitInputError, match="choose one of heun, hancock"):
+        parse_resolution("quick", 2, "rk4")
+    for cmd in (["validate"], ["calibrate", "--experiments", "maeno2013-d100-M0.5-th10"]):
+        assert main([*cmd, "--stepping", "hancock", "--order", "1",
+                     "--out", str(tmp_path / cmd[0])]) == 2
+        assert "--stepping hancock is a second-order scheme: it needs --order 2" in (
+            capsys.readouterr().err)
+        assert not (tmp_path / cmd[0]).exists()
+
+
 def test_scheduler_without_dask_is_a_usage_error(tmp_path, capsys):
     try:
         import dask.distributed  # noqa: F401

@@ -93,7 +93,8 @@ def calibrate(store, experiment_ids, laws=("coulomb", "mu_i"), *, resolution, ca
     cache = RunCache(cache_dir)
     out = {"experiments": [t.experiment_id for t in targets],
            "resolution": {"name": resolution.name, "dx_m": resolution.dx,
-                          "order": resolution.order, "two_grids": bool(check_grid)},
+                          "order": resolution.order, "stepping": resolution.stepping,
+                          "two_grids": bool(check_grid)},
            "solver_version": __version__,
            "sigma_source": {t.experiment_id: t.sigma_source for t in targets}}
     for law in laws:

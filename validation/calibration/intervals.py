@@ -203,10 +203,8 @@ def grid_check(targets, law: str, resolution, cache: RunCache, fit_result: dict,
     "exceeds_ci"}`` (angles and shifts [degree]); ``exceeds_ci`` per parameter is True when
     the shift is larger than the interval's half-width on its side.
     """
-    from slumplab.validation.cases import Resolution
-
     t0 = time.monotonic()
-    fine = Resolution(f"{resolution.dx * 500:g}mm", resolution.dx / 2, resolution.order)
+    fine = resolution.at_dx(f"{resolution.dx * 500:g}mm", resolution.dx / 2)
     obj = Objective(targets, law, fine, cache, free=[n for n in fit_result["parameters"]
                                                      if n not in LAWS[law]])
     theta0 = [fit_result["parameters"][n] for n in obj.names]

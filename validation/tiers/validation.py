@@ -155,7 +155,8 @@ def validation_rows(case, rec, tol=None, *, budgets: dict | None = None, u_meas:
             "edge_threshold": thr,
             "model": mm.as_dict() if mm else None, "lab": lab.as_dict(),
             "resolution_dx": case.resolution.dx, "judged_dx": judged_dx,
-            "order": case.resolution.order, "uncertainty_mode": mode,
+            "order": case.resolution.order, "stepping": case.resolution.stepping,
+            "uncertainty_mode": mode,
             "uncertainty": prediction or {}}
     if not failed:
         thresholds = [g * rel.grain_diameter for g in EDGE_GRAINS] + [f * rel.h0 for f in EDGE_H0]

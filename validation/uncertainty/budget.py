@@ -33,7 +33,6 @@ import numpy as np
 
 from slumplab.validation.uncertainty import gci as gcimod
 from slumplab.validation.uncertainty import sensitivity as sens
-from slumplab.validation.cases import Resolution
 from slumplab.validation.agreement import hausdorff, polygon_iou
 from slumplab.validation.metrics import (default_edge_threshold, field_metrics, front_rmse,
                                          model_depth_at, model_front_at, model_perimeter,
@@ -143,7 +142,7 @@ def _at(case, factor: float):
     dx = case.resolution.dx
     name = (f"{case.resolution.name}/{int(round(1 / factor))}" if factor < 1 else
             f"{case.resolution.name}x{int(round(factor))}")
-    return replace(case, resolution=Resolution(name, dx * factor, case.resolution.order))
+    return replace(case, resolution=case.resolution.at_dx(name, dx * factor))
 
 
 def grid_cases(case) -> list:
