@@ -19,7 +19,7 @@ from .initial import initial_state_within, release_extent
 from .kernels import stepper as ks
 from .kernels.records import Fields, FrontProbe, Limits, Params, Progress, RunOutcome
 from .scene import Box, Coulomb, Frictionless, MuI, Outputs, PouliquenForterre, Scene
-from .threads import current_threads, numba_threads, set_numba_threads
+from .threads import cores_free, current_threads, numba_threads, set_numba_threads
 
 # numba's OpenMP threads wait at the end of every parallel step.  GNU OpenMP spins there by
 # default, which on a machine whose cores other processes hold makes a threaded run
@@ -43,13 +43,18 @@ STATUSES = (ARRESTED, TIME_LIMIT, OUTFLOW, FAILED, MAX_STEPS, DOMAIN_LIMIT)
 #: the one an unbounded grid would give, cell for cell.
 GROW_MARGIN = 8
 
-#: Windows of fewer cells than this are stepped on one thread: handing half a step to a
-#: second thread costs a wake-up of that thread per step (it waits asleep, see
-#: OMP_WAIT_POLICY below), and more when another process holds its core; below this size
-#: that costs more than the second thread saves (the paper's grid at 2.5 mm stays below
-#: it, fine grids and wet planes go above).  The window only grows, so a run switches at
-#: most once.
+#: Windows of fewer cells than this are stepped on one thread while another process is
+#: running: handing half a step to a second thread costs a wake-up of that thread per
+#: step (it waits asleep, see OMP_WAIT_POLICY below), and much more when another process
+#: holds its core; below this size that costs more than the second thread saves (the
+#: paper's grid at 2.5 mm stays below it, fine grids and wet planes go above).  The
+#: window only grows, so a run switches at most once.
 SERIAL_CELLS = 40000
+#: ... and fewer than this while every core the run's threads need is free (no other
+#: thread runnable when the run starts, :func:`model.threads.cores_free`): then a wake-up
+#: is all a second thread costs, and the paper's grid gains from it (docs/performance.md,
+#: "Threads by the cores that are free").
+SERIAL_CELLS_IDLE = 2000
 
 #: Shape factors apply where the layer is deeper than this fraction of the release height
 #: (plug flow, Gamma = 1, at the thin front; see model.kernels.faces.face).
@@ -172,6 +177,23 @@ class SimulationResult:
         from .export import to_xarray
 
         return to_xarray(self, snapshots=snapshots, front=front)
+
+
+def serial_cells(threads: int, free: int | None) -> int:
+    """Windows of fewer cells than this step on one thread (0: every window on ``threads``).
+
+    Parameters
+    ----------
+    threads : int
+        The run's thread count [-].
+    free : int or None
+        CPUs free when the run starts (:func:`model.threads.cores_free`), None if unknown.
+    """
+    if threads <= 1:
+        return 0
+    if free is not None and free >= threads:
+        return SERIAL_CELLS_IDLE
+    return SERIAL_CELLS
 
 
 def kernel_flags(scene: Scene) -> tuple[int, bool, bool, int, bool]:
@@ -604,7 +626,7 @@ def _run(scene: Scene, initial, compile_only: bool = False, progress=None) -> Si
     open_plane = scene.plane == "open"
     code = ks.RUN_GROW if open_plane else ks.RUN_T_END
     threads = current_threads()
-    serial_below = SERIAL_CELLS if threads > 1 else 0
+    serial_below = serial_cells(threads, cores_free() if threads > 1 else None)
     t_wall = time.perf_counter()
     with numba_threads(1 if serial_below else threads):
         while end is None:

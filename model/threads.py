@@ -9,10 +9,14 @@ nearest count numba can run.  The count is per calling thread, as numba keeps it
 
 from __future__ import annotations
 
+import os
 from contextlib import contextmanager
 from typing import Iterator
 
 import numba
+
+#: Linux's load file: its fourth field is "runnable/total" scheduling entities, now.
+LOADAVG = "/proc/loadavg"
 
 
 def clamp_threads(n: int) -> int:
@@ -61,4 +65,41 @@ def numba_threads(n: int | None) -> Iterator[int]:
         numba.set_num_threads(previous)
 
 
-__all__ = ["clamp_threads", "current_threads", "set_numba_threads", "numba_threads"]
+def usable_cpus() -> int:
+    """CPUs this process may run on [-] (its affinity mask where the OS has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def runnable_elsewhere(path: str = LOADAVG, samples: int = 3) -> int | None:
+    """Threads runnable right now besides the caller's, or None where the OS does not say.
+
+    Read from the runnable count of ``path`` (Linux's /proc/loadavg), which includes the
+    reading thread itself; the smallest of ``samples`` reads, so that a process that only
+    flickers through the run queue (a shell command starting) does not count, while one
+    that computes, runnable at every read, does.  Threads asleep, such as numba's idle
+    workers waiting passively, are not runnable and do not count.
+    """
+    counts = []
+    for _ in range(max(1, samples)):
+        try:
+            with open(path, encoding="ascii") as f:
+                field = f.read().split()[3]
+            counts.append(int(field.split("/")[0]) - 1)
+        except (OSError, ValueError, IndexError, UnicodeDecodeError):
+            return None
+    return max(0, min(counts))
+
+
+def cores_free(path: str = LOADAVG) -> int | None:
+    """CPUs not taken by another runnable thread right now [-], or None where unknown:
+    :func:`usable_cpus` less :func:`runnable_elsewhere` (the caller's own CPU counts as
+    free)."""
+    busy = runnable_elsewhere(path)
+    return None if busy is None else max(0, usable_cpus() - busy)
+
+
+__all__ = ["clamp_threads", "current_threads", "set_numba_threads", "numba_threads",
+           "usable_cpus", "runnable_elsewhere", "cores_free"]

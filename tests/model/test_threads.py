@@ -49,3 +49,28 @@ def test_set_numba_threads_is_for_good():
         assert numba.get_num_threads() == 1
     finally:
         numba.set_num_threads(before)
+
+
+def test_runnable_count_is_read_from_the_load_file(tmp_path):
+    from slumplab.model.threads import cores_free, runnable_elsewhere, usable_cpus
+
+    f = tmp_path / "loadavg"
+    f.write_text("0.50 0.40 0.30 3/120 4242\n")  # this reader and two others runnable
+    assert runnable_elsewhere(str(f)) == 2
+    assert cores_free(str(f)) == max(0, usable_cpus() - 2)
+    f.write_text("0.00 0.00 0.00 1/99 7\n")  # only the reader
+    assert runnable_elsewhere(str(f)) == 0 and cores_free(str(f)) == usable_cpus()
+    for bad in ("", "1 2 3\n", "0.1 0.2 0.3 x/9 1\n"):
+        f.write_text(bad)
+        assert runnable_elsewhere(str(f)) is None and cores_free(str(f)) is None
+    assert runnable_elsewhere(str(tmp_path / "missing")) is None
+
+
+def test_small_windows_are_threaded_only_while_the_cores_are_free():
+    from slumplab.model.solver import SERIAL_CELLS, SERIAL_CELLS_IDLE, serial_cells
+
+    assert serial_cells(1, 4) == 0 and serial_cells(1, None) == 0
+    assert serial_cells(2, 2) == serial_cells(2, 3) == SERIAL_CELLS_IDLE
+    assert serial_cells(2, 1) == serial_cells(2, 0) == SERIAL_CELLS
+    assert serial_cells(2, None) == SERIAL_CELLS  # unknown: as if busy
+    assert SERIAL_CELLS_IDLE < SERIAL_CELLS
