@@ -433,7 +433,8 @@ class Scene:
         evaluations per step, source and friction once, on their average), or "hancock",
         MUSCL-Hancock (the face states advanced by half a step in primitive form, then one
         flux evaluation per step; about half the work).  Order 1 takes "heun" only (it has
-        one stage either way).  Values in :data:`STEPPINGS`.
+        one stage either way), and so do shape factors other than 1 (the half step is
+        that of plug flow).  Values in :data:`STEPPINGS`.
     active_window : bool
         Step only the bounding box of the material plus a margin (True) or every cell.
     stop_on_arrest : bool
@@ -520,6 +521,10 @@ class Scene:
             problems.append(f"stepping must be one of {STEPPINGS}, got {show(self.stepping)}")
         elif self.stepping == "hancock" and self.order != 2:
             problems.append("stepping='hancock' is a second-order scheme: it needs order=2")
+        elif (self.stepping == "hancock" and isinstance(self.gamma, (tuple, list))
+              and any(g != 1.0 for g in self.gamma)):
+            problems.append("stepping='hancock' advances the face states of plug flow: "
+                            "with shape factors other than 1 use stepping='heun'")
         gam = self.gamma
         if not isinstance(gam, (tuple, list)) or len(gam) != 3:
             problems.append(f"gamma must be three shape factors >= 1, got {show(gam)}")

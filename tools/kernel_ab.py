@@ -98,6 +98,8 @@ def cases(order: int = 1, stepping: str = "heun") -> dict:
     out = dict(bench_cases())
     out["wet"] = wet_scene().with_(max_steps=60)
     out["coulomb_gamma"] = out["coulomb_30"].with_(gamma=(1.25, 1.0, 1.25))
+    if stepping == "hancock":  # plug flow only
+        del out["coulomb_gamma"]
     return {name: sc.with_(order=order, stepping=stepping) for name, sc in out.items()}
 
 

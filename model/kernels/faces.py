@@ -141,18 +141,10 @@ def reconstruct_row(h, pm, pc, pn, im, ic, ip, j0, j1, gp, hdry, r, out):
         # in y the normal velocity is v and the tangential one u
         dhy, dvy, duy = half_slopes(h[ic, jm], pc[1, jm], pc[0, jm], h0, v0, u0, h[ic, jp],
                                     pc[1, jp], pc[0, jp], hdry)
-        fe = h0 + dhx
-        fw = h0 - dhx
-        fn = h0 + dhy
-        fs = h0 - dhy
-        ue = u0 + dux
-        uw = u0 - dux
-        un = u0 + duy
-        us = u0 - duy
-        ve = v0 + dvx
-        vw = v0 - dvx
-        vn = v0 + dvy
-        vs = v0 - dvy
+        # the states at the +x, -x, +y and -y faces
+        fe, fw, fn, fs = h0 + dhx, h0 - dhx, h0 + dhy, h0 - dhy
+        ue, uw, un, us = u0 + dux, u0 - dux, u0 + duy, u0 - duy
+        ve, vw, vn, vs = v0 + dvx, v0 - dvx, v0 + dvy, v0 - dvy
         ph = 0.0
         if HANCOCK:
             # half a step: dt / 2 times the derivatives, which are twice the half slopes
@@ -161,35 +153,26 @@ def reconstruct_row(h, pm, pc, pn, im, ic, ip, j0, j1, gp, hdry, r, out):
             ph = -r * ((u0 * dhx + h0 * dux) + (v0 * dhy + h0 * dvy))
             pu = -r * ((u0 * dux + v0 * duy) + gp * dhx)
             pv = -r * ((v0 * dvy + u0 * dvx) + gp * dhy)
-            if fe + ph >= 0.0 and fw + ph >= 0.0 and fn + ph >= 0.0 and fs + ph >= 0.0:
-                fe += ph
-                fw += ph
-                fn += ph
-                fs += ph
-                ue += pu
-                uw += pu
-                un += pu
-                us += pu
-                ve += pv
-                vw += pv
-                vn += pv
-                vs += pv
-            else:
+            if min(min(fe, fw), min(fn, fs)) + ph >= 0.0:
+                fe, fw, fn, fs = fe + ph, fw + ph, fn + ph, fs + ph
+                ue, uw, un, us = ue + pu, uw + pu, un + pu, us + pu
+                ve, vw, vn, vs = ve + pv, vw + pv, vn + pv, vs + pv
+            else:  # a face depth would go negative: the unadvanced states
                 ph = 0.0
         k = jj + 1
-        out[0, k] = fe
-        out[1, k] = ue
-        out[2, k] = ve
-        out[3, k] = c0 if dhx == 0.0 and ph == 0.0 else math.sqrt(gp * fe)
-        out[4, k] = fw
-        out[5, k] = uw
-        out[6, k] = vw
-        out[7, k] = c0 if dhx == 0.0 and ph == 0.0 else math.sqrt(gp * fw)
-        out[8, k] = fn
-        out[9, k] = vn
-        out[10, k] = un
-        out[11, k] = c0 if dhy == 0.0 and ph == 0.0 else math.sqrt(gp * fn)
-        out[12, k] = fs
-        out[13, k] = vs
-        out[14, k] = us
-        out[15, k] = c0 if dhy == 0.0 and ph == 0.0 else math.sqrt(gp * fs)
+        flat_x = dhx == 0.0 and ph == 0.0  # states equal to the cell's: no square root
+        flat_y = dhy == 0.0 and ph == 0.0
+        put_state(out, 0, k, fe, ue, ve, c0 if flat_x else math.sqrt(gp * fe))
+        put_state(out, 4, k, fw, uw, vw, c0 if flat_x else math.sqrt(gp * fw))
+        put_state(out, 8, k, fn, vn, un, c0 if flat_y else math.sqrt(gp * fn))
+        put_state(out, 12, k, fs, vs, us, c0 if flat_y else math.sqrt(gp * fs))
+
+
+@template(FACES_TEMPLATES)
+def put_state(out, row, k, h, un, ut, c):
+    """Write one face state (depth, normal and tangential velocity, sound speed) to rows
+    ``row`` .. ``row + 3`` of column ``k`` of ``out``."""
+    out[row, k] = h
+    out[row + 1, k] = un
+    out[row + 2, k] = ut
+    out[row + 3, k] = c

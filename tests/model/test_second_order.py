@@ -110,6 +110,8 @@ def test_hancock_stepping_needs_order_2_and_a_known_name():
         Scene(releases=rel, order=1, stepping="hancock")
     with pytest.raises(ValueError, match="stepping must be one of"):
         Scene(releases=rel, order=2, stepping="rk4")
+    with pytest.raises(ValueError, match="shape factors other than 1"):
+        Scene(releases=rel, order=2, stepping="hancock", gamma=(1.25, 1.0, 1.25))
 
 
 # A hump of 2 mm on a 1 cm layer, 10 cm wide, run for 0.5 s: about 40 % of its breaking time.
