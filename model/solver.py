@@ -53,7 +53,7 @@ SERIAL_CELLS = 40000
 #: ... and fewer than this while every core the run's threads need is free (no other
 #: thread runnable when the run starts, :func:`model.threads.cores_free`): then a wake-up
 #: is all a second thread costs, and the paper's grid gains from it (docs/performance.md,
-#: "Threads by the cores that are free").
+#: "MUSCL-Hancock, face states made once, threads by the cores that are free").
 SERIAL_CELLS_IDLE = 2000
 
 #: Shape factors apply where the layer is deeper than this fraction of the release height

@@ -63,7 +63,7 @@ def test_save_writes_the_fit_with_its_provenance(store_dir, saved):
     p = got.provenance
     assert p["experiments"] == [TWIN.exp_id]
     assert p["resolution"] == {"name": "quick", "dx_m": pytest.approx(0.01), "order": 2,
-                               "two_grids": True}
+                               "stepping": "heun", "two_grids": True}
     assert p["solver_version"] == __version__
     saved_at = datetime.fromisoformat(p["saved_utc"])
     assert abs((datetime.now(timezone.utc) - saved_at).total_seconds()) < 3600
