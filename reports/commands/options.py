@@ -18,6 +18,7 @@ from pathlib import Path
 from slumplab.labdata.safeio import depth_within
 from slumplab.labdata.schema import echo
 from slumplab.validation.cache import ENV_VAR as CACHE_ENV_VAR
+from slumplab.validation.cases import STEPPINGS
 
 from ..cli import UsageError
 
@@ -134,10 +135,11 @@ def add_order_option(p, default: int, what: str) -> None:
     stepping."""
     p.add_argument("--order", type=INTEGER, choices=(1, 2), default=default,
                    help=f"spatial order of {what}: 1, the paper's first-order Godunov scheme, "
-                        "or 2, MUSCL (minmod slopes, Heun's method), which converges the "
-                        "deposit depth and its 1 mm edge on the grids the suite uses "
+                        "or 2, MUSCL (minmod slopes, stepped as --stepping says), which "
+                        "converges the deposit depth and its 1 mm edge on the grids the suite "
+                        "uses "
                         f"(default {default})")
-    p.add_argument("--stepping", choices=("heun", "hancock"), default="heun",
+    p.add_argument("--stepping", choices=STEPPINGS, default="heun",
                    help=f"time stepping of {what} at order 2: heun (default; two stages a "
                         "step) or hancock (MUSCL-Hancock: one stage a step, about half the "
                         "work)")

@@ -87,8 +87,8 @@ def register(sub) -> None:
                    help="Courant number (default 0.45, at most 0.5)")
     p.add_argument("--order", type=INTEGER, choices=(1, 2),
                    help="spatial order: 1, the paper's first-order Godunov scheme (default, "
-                        "as the paper ran it), or 2, MUSCL (minmod slopes, Heun's method), "
-                        "the order 'slumplab validate' and 'calibrate' use")
+                        "as the paper ran it), or 2, MUSCL (minmod slopes, stepped as "
+                        "--stepping says), the order 'slumplab validate' and 'calibrate' use")
     p.add_argument("--stepping", choices=STEPPINGS,
                    help="time stepping at order 2: heun (default; two stages a step) or "
                         "hancock (MUSCL-Hancock: one stage a step, about half the work)")

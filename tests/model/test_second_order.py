@@ -58,7 +58,9 @@ def test_second_order_conserves_mass_and_symmetry_with_friction(stepping):
     np.testing.assert_array_equal(res.h, res.h[:, ::-1])
 
 
-@pytest.mark.parametrize("stepping", STEPPINGS)
+# slow for Hancock: the mu(I) Hancock variant is compiled by no other default test (about
+# 30 s from a cold cache); the Coulomb Hancock variant's properties stay in the default run
+@pytest.mark.parametrize("stepping", ["heun", pytest.param("hancock", marks=pytest.mark.slow)])
 def test_second_order_mu_i_conserves_mass_symmetry_and_rest(stepping):
     sc = Scene(dx=0.01, nx=60, ny=50, slope=math.radians(10),
                friction=MuI(math.radians(24), math.radians(30)),
